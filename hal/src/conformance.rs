@@ -1,0 +1,1 @@
+//! Conformance checks written once and run against every backend of a device trait.

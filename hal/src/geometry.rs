@@ -1,0 +1,313 @@
+//! Calibration and pose types shared by the drivers, the simulator and the perception code.
+//!
+//! Frames (docs/frames.md): the robot frame has Z forward, Y left and "up" vertical, origin on
+//! the floor at the centre of rotation; 3-D robot vectors are `[forward, left, up]` in mm.
+//! Camera frames follow OpenCV: x right, y down, z along the optical axis.
+
+use nalgebra::{Isometry3, Point3, Rotation3, Translation3, UnitQuaternion, Vector2, Vector3};
+use serde::{Deserialize, Serialize};
+
+/// Pinhole intrinsics with OpenCV's radial-tangential distortion `[k1, k2, p1, p2, k3]`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Intrinsics {
+    pub width: u32,
+    pub height: u32,
+    pub fx: f64,
+    pub fy: f64,
+    pub cx: f64,
+    pub cy: f64,
+    #[serde(default)]
+    pub distortion: [f64; 5],
+}
+
+impl Intrinsics {
+    /// Apply the distortion model to normalized image coordinates.
+    pub fn distort(&self, xn: f64, yn: f64) -> (f64, f64) {
+        let [k1, k2, p1, p2, k3] = self.distortion;
+        let r2 = xn * xn + yn * yn;
+        let radial = 1.0 + r2 * (k1 + r2 * (k2 + r2 * k3));
+        let xd = xn * radial + 2.0 * p1 * xn * yn + p2 * (r2 + 2.0 * xn * xn);
+        let yd = yn * radial + p1 * (r2 + 2.0 * yn * yn) + 2.0 * p2 * xn * yn;
+        (xd, yd)
+    }
+
+    /// Pixel of a point in the camera frame; `None` behind the camera.
+    pub fn project(&self, p: &Vector3<f64>) -> Option<Vector2<f64>> {
+        if p.z <= 1e-9 {
+            return None;
+        }
+        let (xd, yd) = self.distort(p.x / p.z, p.y / p.z);
+        Some(Vector2::new(self.fx * xd + self.cx, self.fy * yd + self.cy))
+    }
+
+    /// Normalized, undistorted coordinates of a pixel (fixed-point iteration, as OpenCV's
+    /// undistortPoints); the ray through the pixel is `(x, y, 1)` in the camera frame.
+    pub fn unproject(&self, u: f64, v: f64) -> Vector2<f64> {
+        let xd = (u - self.cx) / self.fx;
+        let yd = (v - self.cy) / self.fy;
+        if self.distortion.iter().all(|&k| k == 0.0) {
+            return Vector2::new(xd, yd);
+        }
+        let (mut x, mut y) = (xd, yd);
+        for _ in 0..20 {
+            let (dx, dy) = self.distort(x, y);
+            let (ex, ey) = (dx - xd, dy - yd);
+            x -= ex;
+            y -= ey;
+            if ex.abs() < 1e-12 && ey.abs() < 1e-12 {
+                break;
+            }
+        }
+        Vector2::new(x, y)
+    }
+}
+
+/// Where a camera sits on the robot. Position `[forward, left, up]` in mm from the robot
+/// origin; with all angles zero the optical axis points forward, image x to the robot's right
+/// and image y down. Yaw turns the axis left (counter-clockwise), pitch tilts it down, roll
+/// turns the image clockwise about the optical axis as the camera sees it.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Mount {
+    pub position_mm: [f64; 3],
+    #[serde(default)]
+    pub yaw_deg: f64,
+    #[serde(default)]
+    pub pitch_deg: f64,
+    #[serde(default)]
+    pub roll_deg: f64,
+}
+
+impl Mount {
+    /// Rotation taking camera-frame vectors into the robot frame.
+    pub fn rotation(&self) -> Rotation3<f64> {
+        // Columns: the camera's x (right), y (down), z (forward) in robot axes.
+        let base = Rotation3::from_matrix_unchecked(nalgebra::Matrix3::new(
+            0.0, 0.0, 1.0, //
+            -1.0, 0.0, 0.0, //
+            0.0, -1.0, 0.0,
+        ));
+        let yaw = Rotation3::from_axis_angle(&Vector3::z_axis(), self.yaw_deg.to_radians());
+        let pitch = Rotation3::from_axis_angle(&Vector3::y_axis(), self.pitch_deg.to_radians());
+        let roll = Rotation3::from_axis_angle(&Vector3::z_axis(), self.roll_deg.to_radians());
+        yaw * pitch * base * roll
+    }
+
+    /// The transform taking camera-frame points into the robot frame.
+    pub fn robot_from_camera(&self) -> Isometry3<f64> {
+        let [f, l, u] = self.position_mm;
+        Isometry3::from_parts(
+            Translation3::new(f, l, u),
+            UnitQuaternion::from_rotation_matrix(&self.rotation()),
+        )
+    }
+}
+
+/// The laser light plane in the laser camera's frame: points X with `normal · X = distance_mm`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LaserPlane {
+    pub normal: [f64; 3],
+    pub distance_mm: f64,
+}
+
+impl LaserPlane {
+    /// The unit normal and the matching distance; `None` for a zero normal.
+    pub fn normalized(&self) -> Option<(Vector3<f64>, f64)> {
+        let n = Vector3::from(self.normal);
+        let norm = n.norm();
+        if !norm.is_finite() || norm < 1e-12 {
+            return None;
+        }
+        Some((n / norm, self.distance_mm / norm))
+    }
+
+    /// Where the camera ray `(x, y, 1)·t` meets the plane; `None` when the ray is parallel to
+    /// the plane or meets it behind the camera.
+    pub fn intersect_ray(&self, ray: &Vector3<f64>) -> Option<Point3<f64>> {
+        let (n, d) = self.normalized()?;
+        let denom = n.dot(ray);
+        if denom.abs() < 1e-12 {
+            return None;
+        }
+        let t = d / denom;
+        (t > 0.0).then(|| Point3::from(ray * t))
+    }
+}
+
+/// The laser structured-light range finder: its camera and the laser plane.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LaserCameraCalibration {
+    pub intrinsics: Intrinsics,
+    pub mount: Mount,
+    pub laser_plane: LaserPlane,
+}
+
+/// The stereo pair, as OpenCV's stereoCalibrate gives it: each camera's intrinsics, the pose of
+/// the right camera relative to the left (`X_right = R · X_left + T`, R as a Rodrigues vector
+/// in radians) and the left camera's mount on the robot.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StereoCalibration {
+    pub left: Intrinsics,
+    pub right: Intrinsics,
+    pub rotation_right_from_left: [f64; 3],
+    pub translation_right_from_left_mm: [f64; 3],
+    pub left_mount: Mount,
+    /// True when the images arrive already rectified (the simulator), so no remap is needed.
+    #[serde(default)]
+    pub rectified: bool,
+}
+
+impl StereoCalibration {
+    /// `X_right = right_from_left · X_left`.
+    pub fn right_from_left(&self) -> Isometry3<f64> {
+        let r = Vector3::from(self.rotation_right_from_left);
+        let [tx, ty, tz] = self.translation_right_from_left_mm;
+        Isometry3::from_parts(Translation3::new(tx, ty, tz), UnitQuaternion::from_scaled_axis(r))
+    }
+
+    /// The transform taking right-camera points into the robot frame.
+    pub fn robot_from_right(&self) -> Isometry3<f64> {
+        self.left_mount.robot_from_camera() * self.right_from_left().inverse()
+    }
+
+    /// The baseline length in mm.
+    pub fn baseline_mm(&self) -> f64 {
+        Vector3::from(self.translation_right_from_left_mm).norm()
+    }
+}
+
+/// A planar pose or motion: `z_mm` forward, `y_mm` left, `theta_rad` counter-clockwise.
+/// As a motion it is expressed in the frame of the pose it starts from.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Pose2 {
+    pub z_mm: f64,
+    pub y_mm: f64,
+    pub theta_rad: f64,
+}
+
+impl Pose2 {
+    pub fn new(z_mm: f64, y_mm: f64, theta_rad: f64) -> Self {
+        Pose2 { z_mm, y_mm, theta_rad }
+    }
+
+    /// `self ⊕ motion`: the pose reached by doing `motion` (in this pose's frame).
+    pub fn compose(&self, motion: &Pose2) -> Pose2 {
+        let (s, c) = self.theta_rad.sin_cos();
+        Pose2 {
+            z_mm: self.z_mm + c * motion.z_mm - s * motion.y_mm,
+            y_mm: self.y_mm + s * motion.z_mm + c * motion.y_mm,
+            theta_rad: wrap_angle(self.theta_rad + motion.theta_rad),
+        }
+    }
+
+    /// The inverse motion: `p.compose(&p.inverse())` is the identity.
+    pub fn inverse(&self) -> Pose2 {
+        let (s, c) = self.theta_rad.sin_cos();
+        Pose2 {
+            z_mm: -(c * self.z_mm + s * self.y_mm),
+            y_mm: s * self.z_mm - c * self.y_mm,
+            theta_rad: wrap_angle(-self.theta_rad),
+        }
+    }
+
+    /// The motion from `self` to `other`, in `self`'s frame.
+    pub fn between(&self, other: &Pose2) -> Pose2 {
+        self.inverse().compose(other)
+    }
+
+    /// A point `[z, y]` in this pose's frame, expressed in the parent frame.
+    pub fn transform_point(&self, p: [f64; 2]) -> [f64; 2] {
+        let (s, c) = self.theta_rad.sin_cos();
+        [self.z_mm + c * p[0] - s * p[1], self.y_mm + s * p[0] + c * p[1]]
+    }
+
+    /// This planar pose as a 3-D transform in robot axes (`[forward, left, up]`).
+    pub fn to_isometry3(&self) -> Isometry3<f64> {
+        Isometry3::from_parts(
+            Translation3::new(self.z_mm, self.y_mm, 0.0),
+            UnitQuaternion::from_axis_angle(&Vector3::z_axis(), self.theta_rad),
+        )
+    }
+}
+
+/// An angle in (-π, π].
+pub fn wrap_angle(a: f64) -> f64 {
+    let mut x = a.rem_euclid(std::f64::consts::TAU);
+    if x > std::f64::consts::PI {
+        x -= std::f64::consts::TAU;
+    }
+    x
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn cam() -> Intrinsics {
+        Intrinsics {
+            width: 640,
+            height: 480,
+            fx: 500.0,
+            fy: 500.0,
+            cx: 320.0,
+            cy: 240.0,
+            distortion: [-0.2, 0.05, 0.001, -0.001, 0.0],
+        }
+    }
+
+    #[test]
+    fn unproject_inverts_project() {
+        let k = cam();
+        for &(x, y) in &[(0.1, -0.2), (-0.5, 0.3), (0.0, 0.0), (0.4, 0.4)] {
+            let px = k.project(&Vector3::new(x, y, 1.0)).unwrap();
+            let back = k.unproject(px.x, px.y);
+            assert!((back.x - x).abs() < 1e-9 && (back.y - y).abs() < 1e-9, "{x},{y} -> {back}");
+        }
+    }
+
+    #[test]
+    fn level_mount_maps_optical_axis_forward() {
+        let m = Mount { position_mm: [100.0, 50.0, 300.0], yaw_deg: 0.0, pitch_deg: 0.0, roll_deg: 0.0 };
+        let t = m.robot_from_camera();
+        let ahead = t * Point3::new(0.0, 0.0, 1000.0);
+        assert!((ahead - Point3::new(1100.0, 50.0, 300.0)).norm() < 1e-9);
+        let right = t.rotation * Vector3::x();
+        assert!((right - Vector3::new(0.0, -1.0, 0.0)).norm() < 1e-12);
+        let down = t.rotation * Vector3::y();
+        assert!((down - Vector3::new(0.0, 0.0, -1.0)).norm() < 1e-12);
+    }
+
+    #[test]
+    fn pitch_tilts_down_and_yaw_turns_left() {
+        let m = Mount { position_mm: [0.0; 3], yaw_deg: 0.0, pitch_deg: 30.0, roll_deg: 0.0 };
+        let axis = m.rotation() * Vector3::z();
+        assert!(axis.z < -0.49 && axis.x > 0.86);
+        let m = Mount { position_mm: [0.0; 3], yaw_deg: 90.0, pitch_deg: 0.0, roll_deg: 0.0 };
+        let axis = m.rotation() * Vector3::z();
+        assert!((axis - Vector3::y()).norm() < 1e-12);
+    }
+
+    #[test]
+    fn pose_compose_inverse_between() {
+        let a = Pose2::new(1000.0, -200.0, 0.7);
+        let m = Pose2::new(450.0, 12.0, -0.3);
+        let b = a.compose(&m);
+        let back = a.between(&b);
+        assert!((back.z_mm - m.z_mm).abs() < 1e-9);
+        assert!((back.y_mm - m.y_mm).abs() < 1e-9);
+        assert!((back.theta_rad - m.theta_rad).abs() < 1e-12);
+        let id = a.compose(&a.inverse());
+        assert!(id.z_mm.abs() < 1e-9 && id.y_mm.abs() < 1e-9 && id.theta_rad.abs() < 1e-12);
+    }
+
+    #[test]
+    fn wrap_angle_range() {
+        assert!((wrap_angle(3.0 * std::f64::consts::PI) - std::f64::consts::PI).abs() < 1e-12);
+        assert!((wrap_angle(-0.1) + 0.1).abs() < 1e-15);
+    }
+}

@@ -1,0 +1,1 @@
+//! Scripted mocks of each device, for unit tests of error paths.

@@ -1,0 +1,1 @@
+//! The wheel controller over a serial port: the line protocol and the driver.

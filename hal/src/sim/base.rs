@@ -1,0 +1,1 @@
+//! The simulated base: executes moves with slip and noise, keeps the ground truth.

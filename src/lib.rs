@@ -1,0 +1,7 @@
+//! dsloc: onboard localization for a step-wise mobile robot (Lee, Song, Cho, KAIST).
+//!
+//! The robot translates along Z or rotates, stops, and localizes: trimmed ICP on the laser
+//! profiles and SIFT on the stereo pair, fused with Dempster–Shafer evidence combination.
+//! This library holds the daemon; `hal` (crate `dsloc-hal`) holds the devices.
+
+pub mod config;
