@@ -4,4 +4,5 @@
 //! profiles and SIFT on the stereo pair, fused with Dempster–Shafer evidence combination.
 //! This library holds the daemon; `hal` (crate `dsloc-hal`) holds the devices.
 
+pub mod cli;
 pub mod config;

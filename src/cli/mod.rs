@@ -1,0 +1,66 @@
+//! The command line: `dsloc <command>`. Errors end here, as one readable message and a
+//! non-zero exit code.
+
+mod check_config;
+mod probe;
+mod render;
+
+use clap::{Parser, Subcommand};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+/// Onboard localization for a step-wise mobile robot: TrICP on the laser profile and SIFT on
+/// the stereo pair, fused with Dempster–Shafer evidence combination.
+#[derive(Debug, Parser)]
+#[command(name = "dsloc", version, about)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Load and validate a configuration file (and the world it names); print every problem.
+    CheckConfig {
+        #[arg(long, default_value = "/etc/dsloc/dsloc.toml")]
+        config: PathBuf,
+    },
+    /// List the V4L2 capture devices (with their formats) and the serial ports of this machine.
+    Probe,
+    /// The simulated robot.
+    Sim {
+        #[command(subcommand)]
+        command: SimCommand,
+    },
+}
+
+#[derive(Debug, Subcommand)]
+enum SimCommand {
+    /// Render the laser frame, the stereo pair and a top view of the world at a pose, as PNG.
+    Render(render::RenderArgs),
+}
+
+/// Parse the arguments, run the command, report failure on stderr.
+pub fn main() -> ExitCode {
+    let cli = Cli::parse();
+    init_logging();
+    let result = match cli.command {
+        Command::CheckConfig { config } => check_config::run(&config),
+        Command::Probe => probe::run(),
+        Command::Sim { command: SimCommand::Render(args) } => render::run(&args),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("dsloc: error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn init_logging() {
+    let filter = tracing_subscriber::EnvFilter::try_from_env("DSLOC_LOG")
+        .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info"));
+    // A second init (in tests) is harmless; ignore it.
+    let _ = tracing_subscriber::fmt().with_env_filter(filter).with_writer(std::io::stderr).try_init();
+}

@@ -1,0 +1,159 @@
+//! The daemon's configuration: `config/dsloc.toml` documents every key; [`Config::default`] is
+//! that file (a test keeps the two equal).
+//!
+//! Loading is strict: unknown keys are errors, and every problem is reported with its key path
+//! and the reason, so a user can fix the file in one pass.
+
+mod error;
+mod validate;
+
+pub use error::{ConfigError, Problem};
+
+use dsloc_hal::serial::SerialConfig;
+use dsloc_hal::sim::base::BaseSimParams;
+use dsloc_hal::sim::laser::LaserSimParams;
+use dsloc_hal::sim::stereo::StereoSimParams;
+use dsloc_hal::v4l2::V4l2Config;
+use dsloc_hal::{LaserCameraCalibration, StereoCalibration};
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+
+/// The whole configuration file.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Config {
+    pub devices: DevicesConfig,
+    pub sim: SimConfig,
+    pub calibration: CalibrationConfig,
+    /// Where the file was read from; relative paths inside it are relative to its folder.
+    #[serde(skip)]
+    pub source: Option<PathBuf>,
+}
+
+/// Which implementation drives the devices.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Backend {
+    /// The simulated robot in `[sim]`.
+    #[default]
+    Sim,
+    /// The real devices: V4L2 cameras and the serial wheel controller.
+    Linux,
+}
+
+/// `[devices]`: the hardware.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct DevicesConfig {
+    pub backend: Backend,
+    /// Capture a laser-off frame after each laser-on frame, for ambient subtraction.
+    pub laser_ambient: bool,
+    pub laser_camera: V4l2Config,
+    pub stereo_left: V4l2Config,
+    pub stereo_right: V4l2Config,
+    pub wheel: SerialConfig,
+}
+
+impl Default for DevicesConfig {
+    fn default() -> Self {
+        let camera = |path: &str| V4l2Config { path: path.into(), ..V4l2Config::default() };
+        DevicesConfig {
+            backend: Backend::Sim,
+            laser_ambient: true,
+            laser_camera: camera("/dev/v4l/by-id/laser-camera-video-index0"),
+            stereo_left: camera("/dev/v4l/by-id/stereo-left-video-index0"),
+            stereo_right: camera("/dev/v4l/by-id/stereo-right-video-index0"),
+            wheel: SerialConfig::default(),
+        }
+    }
+}
+
+/// `[sim]`: the simulated robot, used when `devices.backend = "sim"`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SimConfig {
+    /// World file; relative to the folder of the configuration file.
+    pub world: PathBuf,
+    pub start_pose: StartPose,
+    pub laser: LaserSimParams,
+    pub stereo: StereoSimParams,
+    pub base: BaseSimParams,
+}
+
+impl Default for SimConfig {
+    fn default() -> Self {
+        SimConfig {
+            world: PathBuf::from("worlds/lab.toml"),
+            start_pose: StartPose::default(),
+            laser: LaserSimParams::default(),
+            stereo: StereoSimParams::default(),
+            base: BaseSimParams::default(),
+        }
+    }
+}
+
+/// The robot's true pose in the world at start: map frame, mm and degrees.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct StartPose {
+    pub z_mm: f64,
+    pub y_mm: f64,
+    pub theta_deg: f64,
+}
+
+impl StartPose {
+    pub fn to_pose(self) -> dsloc_hal::Pose2 {
+        dsloc_hal::Pose2::new(self.z_mm, self.y_mm, self.theta_deg.to_radians())
+    }
+}
+
+/// `[calibration]`: the sensors' geometry.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CalibrationConfig {
+    pub laser: LaserCameraCalibration,
+    pub stereo: StereoCalibration,
+}
+
+impl Default for CalibrationConfig {
+    fn default() -> Self {
+        let rig = dsloc_hal::sim::default_rig();
+        CalibrationConfig { laser: rig.laser, stereo: rig.stereo }
+    }
+}
+
+impl Config {
+    /// Read, parse and validate a configuration file.
+    pub fn load(path: &Path) -> Result<Config, ConfigError> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|source| ConfigError::Read { path: path.to_path_buf(), source })?;
+        Config::from_toml_str(&text, path)
+    }
+
+    /// Parse and validate `text`, read from `path` (named in errors, base of relative paths).
+    pub fn from_toml_str(text: &str, path: &Path) -> Result<Config, ConfigError> {
+        let mut config: Config = error::parse_toml(text, path)?;
+        config.source = Some(path.to_path_buf());
+        let problems = validate::validate(&config);
+        if !problems.is_empty() {
+            return Err(ConfigError::Invalid { path: path.to_path_buf(), problems });
+        }
+        Ok(config)
+    }
+
+    /// A path from the file, resolved against the file's folder.
+    pub fn resolve(&self, p: &Path) -> PathBuf {
+        match self.source.as_deref().and_then(Path::parent) {
+            Some(dir) if p.is_relative() => dir.join(p),
+            _ => p.to_path_buf(),
+        }
+    }
+
+    /// The simulator's world file, resolved.
+    pub fn world_path(&self) -> PathBuf {
+        self.resolve(&self.sim.world)
+    }
+}
+
+#[cfg(test)]
+mod tests;
