@@ -1,0 +1,142 @@
+use super::*;
+
+fn shipped_path() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("config/dsloc.toml")
+}
+
+fn shipped_text() -> String {
+    std::fs::read_to_string(shipped_path()).unwrap()
+}
+
+#[test]
+fn shipped_file_equals_the_defaults() {
+    let mut c = Config::load(&shipped_path()).unwrap();
+    c.source = None;
+    assert_eq!(c, Config::default());
+}
+
+/// Walk a TOML table, collecting dotted key paths of every leaf (arrays are leaves).
+fn leaf_keys(prefix: &str, v: &toml::Value, out: &mut Vec<String>) {
+    match v {
+        toml::Value::Table(t) => {
+            for (k, v) in t {
+                let key = if prefix.is_empty() { k.clone() } else { format!("{prefix}.{k}") };
+                leaf_keys(&key, v, out);
+            }
+        }
+        _ => out.push(prefix.to_string()),
+    }
+}
+
+#[test]
+fn shipped_file_spells_out_every_key() {
+    let defaults = toml::Value::try_from(Config::default()).unwrap();
+    let file: toml::Value = toml::from_str(&shipped_text()).unwrap();
+    let (mut want, mut have) = (Vec::new(), Vec::new());
+    leaf_keys("", &defaults, &mut want);
+    leaf_keys("", &file, &mut have);
+    let missing: Vec<_> = want.iter().filter(|k| !have.contains(k)).collect();
+    assert!(missing.is_empty(), "keys not written out in config/dsloc.toml: {missing:?}");
+}
+
+#[test]
+fn every_key_and_table_in_the_shipped_file_is_documented() {
+    let text = shipped_text();
+    let lines: Vec<&str> = text.lines().collect();
+    let mut undocumented = Vec::new();
+    for (i, line) in lines.iter().enumerate() {
+        let t = line.trim();
+        if t.is_empty() || t.starts_with('#') {
+            continue;
+        }
+        // Keys and table headers (the file has no multi-line arrays).
+        if !(t.starts_with('[') || t.contains('=')) {
+            continue;
+        }
+        let commented_above = i > 0 && lines[i - 1].trim().starts_with('#');
+        if !(commented_above || t.contains(" # ")) {
+            undocumented.push(format!("line {}: {t}", i + 1));
+        }
+    }
+    assert!(undocumented.is_empty(), "undocumented keys:\n{}", undocumented.join("\n"));
+}
+
+fn parse(text: &str) -> Result<Config, ConfigError> {
+    Config::from_toml_str(text, &shipped_path())
+}
+
+#[test]
+fn an_unknown_key_is_named_with_its_line() {
+    let text = shipped_text().replacen("[devices]", "[devices]\nbackend_typo = 1", 1);
+    let e = parse(&text).unwrap_err();
+    let ConfigError::Parse { key, line, message, .. } = &e else { panic!("{e}") };
+    assert_eq!(key, "devices", "{e}");
+    assert!(message.contains("backend_typo"), "{e}");
+    let expected = text.lines().position(|l| l.starts_with("backend_typo")).unwrap() + 1;
+    assert_eq!(*line, Some(expected), "{e}");
+    assert!(e.to_string().contains("dsloc.toml"), "{e}");
+}
+
+#[test]
+fn a_wrong_type_names_the_key() {
+    let text = shipped_text().replacen("backend = \"sim\"", "backend = 3", 1);
+    let e = parse(&text).unwrap_err();
+    assert!(e.to_string().contains("devices.backend"), "{e}");
+    let text = shipped_text().replacen("backend = \"sim\"", "backend = \"windows\"", 1);
+    let e = parse(&text).unwrap_err();
+    assert!(e.to_string().contains("devices.backend"), "{e}");
+}
+
+#[test]
+fn broken_toml_names_file_and_line() {
+    let e = parse("[devices\nbackend = \"sim\"").unwrap_err();
+    let ConfigError::Parse { line, .. } = &e else { panic!("{e}") };
+    assert_eq!(*line, Some(1), "{e}");
+}
+
+#[test]
+fn every_invalid_value_is_listed() {
+    let mut c = Config::default();
+    c.calibration.laser.intrinsics.fx = -1.0;
+    c.calibration.laser.laser_plane.normal = [0.0; 3];
+    c.calibration.stereo.translation_right_from_left_mm = [0.0; 3];
+    c.calibration.stereo.left.cy = f64::NAN;
+    let text = toml::to_string(&c).unwrap();
+    let e = parse(&text).unwrap_err();
+    let ConfigError::Invalid { problems, .. } = &e else { panic!("{e}") };
+    let keys: Vec<&str> = problems.iter().map(|p| p.key.as_str()).collect();
+    for k in [
+        "calibration.laser.intrinsics.fx",
+        "calibration.laser.laser_plane.normal",
+        "calibration.stereo.translation_right_from_left_mm",
+        "calibration.stereo.left",
+    ] {
+        assert!(keys.contains(&k), "{k} missing from {keys:?}");
+    }
+}
+
+#[test]
+fn a_missing_file_is_named() {
+    let e = Config::load(Path::new("/nonexistent/dsloc.toml")).unwrap_err();
+    assert!(matches!(e, ConfigError::Read { .. }));
+    assert!(e.to_string().contains("/nonexistent/dsloc.toml"), "{e}");
+}
+
+#[test]
+fn the_world_is_resolved_against_the_config_folder_and_checked() {
+    let c = Config::load(&shipped_path()).unwrap();
+    assert_eq!(c.world_path(), Path::new(env!("CARGO_MANIFEST_DIR")).join("config/worlds/lab.toml"));
+    let text = shipped_text().replacen("worlds/lab.toml", "worlds/nowhere.toml", 1);
+    let e = parse(&text).unwrap_err();
+    let ConfigError::Invalid { problems, .. } = &e else { panic!("{e}") };
+    assert!(problems.iter().any(|p| p.key == "sim.world" && p.reason.contains("nowhere.toml")), "{e}");
+}
+
+#[test]
+fn linux_backend_needs_capture_sizes_that_match_the_calibration() {
+    let mut c = Config::default();
+    c.devices.backend = Backend::Linux;
+    c.devices.stereo_left.width = 1280;
+    let e = parse(&toml::to_string(&c).unwrap()).unwrap_err();
+    assert!(e.to_string().contains("devices.stereo_left.width"), "{e}");
+}
