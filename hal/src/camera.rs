@@ -48,12 +48,14 @@ pub trait LaserSwitch: Send {
     fn set_laser(&mut self, on: bool) -> Result<(), crate::error::WheelError>;
 }
 
-impl<W: crate::wheel::WheelController> LaserSwitch for std::sync::Arc<std::sync::Mutex<W>> {
-    fn set_laser(&mut self, on: bool) -> Result<(), crate::error::WheelError> {
-        let mut wheel = self.lock().map_err(|_| crate::error::WheelError::Disconnected {
-            port: "wheel controller".into(),
-            reason: "another thread panicked while holding the controller".into(),
-        })?;
-        wheel.set_laser(on)
+impl std::fmt::Debug for dyn LaserLineCamera {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "LaserLineCamera({})", self.name())
+    }
+}
+
+impl std::fmt::Debug for dyn StereoCamera {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "StereoCamera({})", self.name())
     }
 }

@@ -24,4 +24,4 @@ pub use error::{CameraError, ErrorKind, WheelError};
 pub use frame::{FrameMeta, LaserFrame, Stamp, StereoFrame};
 pub use geometry::{Intrinsics, LaserCameraCalibration, LaserPlane, Mount, Pose2, StereoCalibration};
 pub use image::GrayImage;
-pub use wheel::{Move, Odometry, WheelController, WheelState, WheelStatus};
+pub use wheel::{Move, Odometry, SharedWheel, WheelController, WheelState, WheelStatus};

@@ -89,3 +89,57 @@ impl<T: WheelController + ?Sized> WheelController for Box<T> {
         (**self).set_laser(on)
     }
 }
+
+/// A controller shared between the loop and a [`crate::camera::LaserSwitch`] (the laser is
+/// wired to the controller board). Clones share the controller; each call locks it.
+#[derive(Debug)]
+pub struct SharedWheel<W> {
+    name: String,
+    inner: std::sync::Arc<std::sync::Mutex<W>>,
+}
+
+impl<W> Clone for SharedWheel<W> {
+    fn clone(&self) -> Self {
+        SharedWheel { name: self.name.clone(), inner: self.inner.clone() }
+    }
+}
+
+impl<W: WheelController> SharedWheel<W> {
+    pub fn new(wheel: W) -> Self {
+        SharedWheel { name: wheel.name().to_string(), inner: std::sync::Arc::new(std::sync::Mutex::new(wheel)) }
+    }
+
+    fn lock(&self) -> Result<std::sync::MutexGuard<'_, W>, WheelError> {
+        self.inner.lock().map_err(|_| WheelError::Disconnected {
+            port: self.name.clone(),
+            reason: "another thread panicked while holding the controller".into(),
+        })
+    }
+}
+
+impl<W: WheelController> WheelController for SharedWheel<W> {
+    fn name(&self) -> &str {
+        &self.name
+    }
+    fn execute(&mut self, mv: Move, timeout: Duration) -> Result<Odometry, WheelError> {
+        self.lock()?.execute(mv, timeout)
+    }
+    fn stop(&mut self) -> Result<(), WheelError> {
+        self.lock()?.stop()
+    }
+    fn heartbeat(&mut self) -> Result<(), WheelError> {
+        self.lock()?.heartbeat()
+    }
+    fn status(&mut self) -> Result<WheelStatus, WheelError> {
+        self.lock()?.status()
+    }
+    fn set_laser(&mut self, on: bool) -> Result<(), WheelError> {
+        self.lock()?.set_laser(on)
+    }
+}
+
+impl<W: WheelController> crate::camera::LaserSwitch for SharedWheel<W> {
+    fn set_laser(&mut self, on: bool) -> Result<(), WheelError> {
+        WheelController::set_laser(self, on)
+    }
+}

@@ -11,6 +11,7 @@ pub use error::{ConfigError, Problem};
 
 use dsloc_hal::serial::SerialConfig;
 use dsloc_hal::sim::base::BaseSimParams;
+use dsloc_hal::sim::controller::SimControllerOptions;
 use dsloc_hal::sim::laser::LaserSimParams;
 use dsloc_hal::sim::stereo::StereoSimParams;
 use dsloc_hal::v4l2::V4l2Config;
@@ -46,7 +47,8 @@ pub enum Backend {
 #[serde(deny_unknown_fields, default)]
 pub struct DevicesConfig {
     pub backend: Backend,
-    /// Capture a laser-off frame after each laser-on frame, for ambient subtraction.
+    /// Real laser camera only: switch the laser off through the wheel controller after each
+    /// laser-on frame and capture an ambient frame (the simulator: `sim.laser.laser_off_frame`).
     pub laser_ambient: bool,
     pub laser_camera: V4l2Config,
     pub stereo_left: V4l2Config,
@@ -78,6 +80,7 @@ pub struct SimConfig {
     pub laser: LaserSimParams,
     pub stereo: StereoSimParams,
     pub base: BaseSimParams,
+    pub controller: SimControllerOptions,
 }
 
 impl Default for SimConfig {
@@ -88,6 +91,7 @@ impl Default for SimConfig {
             laser: LaserSimParams::default(),
             stereo: StereoSimParams::default(),
             base: BaseSimParams::default(),
+            controller: SimControllerOptions::default(),
         }
     }
 }

@@ -1,0 +1,73 @@
+//! `dsloc sim render`: what the simulated sensors see at one pose, as PNG files.
+
+use crate::config::Config;
+use anyhow::Context;
+use dsloc_hal::sim::world::World;
+use dsloc_hal::sim::{laser, stereo, topview};
+use dsloc_hal::Pose2;
+use std::path::PathBuf;
+
+#[derive(Debug, clap::Args)]
+pub(super) struct RenderArgs {
+    /// Configuration file: calibration and simulator settings.
+    #[arg(long, default_value = "config/dsloc.toml")]
+    config: PathBuf,
+    /// World file [default: the one the configuration names].
+    #[arg(long)]
+    world: Option<PathBuf>,
+    /// Robot pose in the world: Z,Y,THETA in mm, mm and degrees.
+    #[arg(long, value_parser = parse_pose, allow_hyphen_values = true)]
+    pose: Pose2,
+    /// Output folder (created).
+    #[arg(long)]
+    out: PathBuf,
+    /// Scale of the top view, pixels per metre.
+    #[arg(long, default_value_t = 120.0)]
+    scale: f64,
+}
+
+fn parse_pose(s: &str) -> Result<Pose2, String> {
+    let v: Vec<f64> = s
+        .split(',')
+        .map(|x| x.trim().parse::<f64>().map_err(|e| format!("{x:?}: {e}")))
+        .collect::<Result<_, _>>()?;
+    match v[..] {
+        [z, y, t] if v.iter().all(|x| x.is_finite()) => Ok(Pose2::new(z, y, t.to_radians())),
+        _ => Err(format!("expected Z,Y,THETA (mm, mm, degrees), got {s:?}")),
+    }
+}
+
+pub(super) fn run(args: &RenderArgs) -> anyhow::Result<()> {
+    let config = Config::load(&args.config)?;
+    let world_path = args.world.clone().unwrap_or_else(|| config.world_path());
+    let world = World::load(&world_path)?;
+    let cal = &config.calibration;
+    let sim = &config.sim;
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("cannot create {}", args.out.display()))?;
+
+    let (on, off) = laser::render_laser(&world, &cal.laser, &sim.laser, &args.pose, 0);
+    let (left, right) = stereo::render_stereo(&world, &cal.stereo, &sim.stereo, &args.pose, 0)
+        .map_err(|e| anyhow::anyhow!("calibration.stereo: {e}"))?;
+    let mut written = vec![("laser.png", on), ("left.png", left), ("right.png", right)];
+    if let Some(off) = off {
+        written.push(("laser_off.png", off));
+    }
+    for (name, img) in &written {
+        img.save_png(&args.out.join(name))?;
+    }
+    let top = topview::render_top_view(&world, &args.pose, &cal.laser, &sim.laser, &cal.stereo, args.scale);
+    let top_path = args.out.join("top.png");
+    top.save(&top_path).with_context(|| format!("cannot write {}", top_path.display()))?;
+
+    println!(
+        "rendered {} at Z={:.0} mm Y={:.0} mm θ={:.1}° into {}: {} top.png",
+        world_path.display(),
+        args.pose.z_mm,
+        args.pose.y_mm,
+        args.pose.theta_rad.to_degrees(),
+        args.out.display(),
+        written.iter().map(|(n, _)| *n).collect::<Vec<_>>().join(" "),
+    );
+    Ok(())
+}

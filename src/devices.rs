@@ -1,0 +1,87 @@
+//! Opening the robot's devices as the configuration says: the real drivers, or the simulator,
+//! which replaces the devices and nothing else. Either way the wheel controller is driven by
+//! the real serial driver (the simulated one listens on a pseudo-terminal).
+
+use crate::config::{Backend, Config};
+use dsloc_hal::serial::{SerialConfig, SerialWheelController};
+use dsloc_hal::sim::controller::{SimControllerHandle, SimWheelController};
+use dsloc_hal::sim::laser::SimLaserCamera;
+use dsloc_hal::sim::stereo::SimStereoCamera;
+use dsloc_hal::sim::truth::GroundTruth;
+use dsloc_hal::sim::world::{World, WorldError};
+use dsloc_hal::v4l2::{V4l2Camera, V4l2LaserCamera, V4l2StereoCamera};
+use dsloc_hal::{CameraError, LaserLineCamera, LaserSwitch, SharedWheel, StereoCamera, WheelError};
+use std::sync::Arc;
+
+/// The wheel controller as the loop holds it (shared with the laser switch).
+pub type Wheel = SharedWheel<SerialWheelController>;
+
+/// The open devices.
+#[derive(Debug)]
+pub struct Devices {
+    pub laser: Box<dyn LaserLineCamera>,
+    pub stereo: Box<dyn StereoCamera>,
+    pub wheel: Wheel,
+    /// The simulator behind the devices, when `devices.backend = "sim"`.
+    pub sim: Option<SimRobot>,
+}
+
+/// What the simulator keeps besides the devices: its world, the ground truth, the firmware.
+#[derive(Debug)]
+pub struct SimRobot {
+    pub world: Arc<World>,
+    pub truth: GroundTruth,
+    /// The simulated wheel controller; dropping it ends the firmware thread.
+    pub controller: SimControllerHandle,
+}
+
+/// Why the devices could not be opened.
+#[derive(Debug, thiserror::Error)]
+pub enum OpenError {
+    /// The simulator's world file cannot be used.
+    #[error(transparent)]
+    World(#[from] WorldError),
+    /// A camera cannot be opened or configured.
+    #[error(transparent)]
+    Camera(#[from] CameraError),
+    /// The wheel controller cannot be opened, or the simulated one started.
+    #[error(transparent)]
+    Wheel(#[from] WheelError),
+}
+
+/// Open every device of `config` (which [`Config::load`] validated).
+pub fn open(config: &Config) -> Result<Devices, OpenError> {
+    match config.devices.backend {
+        Backend::Linux => open_linux(config),
+        Backend::Sim => open_sim(config),
+    }
+}
+
+fn open_linux(config: &Config) -> Result<Devices, OpenError> {
+    let d = &config.devices;
+    let wheel = SharedWheel::new(SerialWheelController::open(&d.wheel)?);
+    let switch: Option<Box<dyn LaserSwitch>> =
+        d.laser_ambient.then(|| Box::new(wheel.clone()) as Box<dyn LaserSwitch>);
+    let laser = V4l2LaserCamera::new(V4l2Camera::open(&d.laser_camera)?, switch);
+    let stereo =
+        V4l2StereoCamera::new(V4l2Camera::open(&d.stereo_left)?, V4l2Camera::open(&d.stereo_right)?);
+    Ok(Devices { laser: Box::new(laser), stereo: Box::new(stereo), wheel, sim: None })
+}
+
+fn open_sim(config: &Config) -> Result<Devices, OpenError> {
+    let s = &config.sim;
+    let world = Arc::new(World::load(&config.world_path())?);
+    let truth = GroundTruth::new(s.start_pose.to_pose());
+    let controller = SimWheelController::spawn(s.base, truth.clone(), s.controller)?;
+    let serial = SerialConfig { port: controller.path().to_string(), ..config.devices.wheel.clone() };
+    let wheel = SharedWheel::new(SerialWheelController::open(&serial)?);
+    let cal = &config.calibration;
+    let laser = SimLaserCamera::new(world.clone(), cal.laser, s.laser.clone(), truth.clone())?;
+    let stereo = SimStereoCamera::new(world.clone(), cal.stereo, s.stereo.clone(), truth.clone())?;
+    Ok(Devices {
+        laser: Box::new(laser),
+        stereo: Box::new(stereo),
+        wheel,
+        sim: Some(SimRobot { world, truth, controller }),
+    })
+}

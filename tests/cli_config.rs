@@ -1,0 +1,81 @@
+//! `dsloc check-config` on good and bad files: exit status and messages that name the file,
+//! the key and the line.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn dsloc(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_dsloc")).args(args).output().unwrap()
+}
+
+fn shipped() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("config/dsloc.toml")
+}
+
+/// A copy of the shipped config (and its worlds) with `edit` applied, in a temp folder.
+fn edited(edit: impl Fn(String) -> String) -> (tempfile::TempDir, PathBuf) {
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(shipped()).unwrap();
+    std::fs::create_dir(dir.path().join("worlds")).unwrap();
+    let lab = Path::new(env!("CARGO_MANIFEST_DIR")).join("config/worlds/lab.toml");
+    std::fs::copy(lab, dir.path().join("worlds/lab.toml")).unwrap();
+    let path = dir.path().join("dsloc.toml");
+    std::fs::write(&path, edit(text)).unwrap();
+    (dir, path)
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+#[test]
+fn the_shipped_config_checks_out() {
+    let o = dsloc(&["check-config", "--config", shipped().to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("ok"));
+}
+
+#[test]
+fn a_missing_file_fails_naming_it() {
+    let o = dsloc(&["check-config", "--config", "/nonexistent/dsloc.toml"]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(stderr(&o).contains("/nonexistent/dsloc.toml"), "{}", stderr(&o));
+}
+
+#[test]
+fn a_corrupt_file_fails_naming_file_and_line() {
+    let (_dir, path) = edited(|t| t.replacen("[devices]", "[devices\n", 1));
+    let o = dsloc(&["check-config", "--config", path.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(1));
+    let err = stderr(&o);
+    assert!(err.contains("dsloc.toml:"), "{err}");
+}
+
+#[test]
+fn bad_values_fail_naming_every_key() {
+    let (_dir, path) = edited(|t| {
+        t.replacen("fx = 500.0", "fx = -5.0", 1).replacen("baud = 115200", "baud = 0", 1)
+    });
+    let o = dsloc(&["check-config", "--config", path.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(1));
+    let err = stderr(&o);
+    assert!(err.contains("calibration.laser.intrinsics.fx"), "{err}");
+    assert!(err.contains("devices.wheel.baud"), "{err}");
+}
+
+#[test]
+fn a_corrupt_world_fails_naming_the_world_file() {
+    let (dir, path) = edited(|t| t);
+    std::fs::write(dir.path().join("worlds/lab.toml"), "[[objects]]\nname = 3\n").unwrap();
+    let o = dsloc(&["check-config", "--config", path.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(1));
+    let err = stderr(&o);
+    assert!(err.contains("sim.world") && err.contains("lab.toml"), "{err}");
+}
+
+#[test]
+fn probe_runs_on_a_machine_without_devices() {
+    let o = dsloc(&["probe"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("V4L2 devices"));
+}
