@@ -1,0 +1,231 @@
+//! The wheel controller driver over a real serial port (docs/wheel-protocol.md, "Host
+//! behaviour").
+
+use super::config::SerialConfig;
+use super::link::{not_connected, Link};
+use super::protocol::{Command, OdoFields, ReplyBody, StateWord};
+use crate::error::WheelError;
+use crate::frame::Stamp;
+use crate::wheel::{Move, Odometry, WheelController, WheelState, WheelStatus};
+use std::time::{Duration, Instant};
+
+/// The wheel controller on a serial port, speaking the dsloc line protocol.
+pub struct SerialWheelController {
+    cfg: SerialConfig,
+    link: Link,
+}
+
+impl std::fmt::Debug for SerialWheelController {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("SerialWheelController")
+            .field("port", &self.cfg.port)
+            .field("connected", &self.link.connected())
+            .field("next_seq", &self.link.next_seq)
+            .field("bad_lines", &self.link.bad_lines)
+            .finish()
+    }
+}
+
+impl SerialWheelController {
+    /// Open the port named in `cfg` (8N1). Fails at once when the port does not exist; does
+    /// not talk to the controller yet.
+    pub fn open(cfg: &SerialConfig) -> Result<Self, WheelError> {
+        Ok(SerialWheelController { cfg: cfg.clone(), link: Link::open(cfg)? })
+    }
+
+    /// Close and reopen the port (after [`WheelError::Disconnected`]); the controller
+    /// resynchronises on the next command's seq.
+    pub fn reconnect(&mut self) -> Result<(), WheelError> {
+        self.link.reconnect(&self.cfg)
+    }
+
+    /// Lines that failed to parse or came out of order, since open.
+    pub fn bad_lines(&self) -> u64 {
+        self.link.bad_lines
+    }
+
+    /// The controller's cumulative odometry since its power-on.
+    pub fn cumulative_odometry(&mut self) -> Result<Odometry, WheelError> {
+        match self.request(Command::Odometry)? {
+            ReplyBody::Odometry(o) => Ok(odometry(&o)),
+            other => Err(self.refused_or_unexpected("OD", other)),
+        }
+    }
+
+    fn refused_or_unexpected(&self, what: &str, body: ReplyBody) -> WheelError {
+        let port = self.cfg.port.clone();
+        match body {
+            ReplyBody::Error { code, .. } if code == "BUSY" => WheelError::Busy { port },
+            ReplyBody::Error { code, text } => WheelError::Rejected { port, code, message: text },
+            other => WheelError::Protocol {
+                port,
+                reason: format!("unexpected answer to {what}: {other:?}"),
+            },
+        }
+    }
+
+    /// Send an idempotent request and wait for its answer, resending (new seq) on silence.
+    fn request(&mut self, cmd: Command) -> Result<ReplyBody, WheelError> {
+        let timeout = Duration::from_millis(self.cfg.reply_timeout_ms);
+        self.link.last_bad = None;
+        let mut resynced = false;
+        let mut attempt = 0;
+        while attempt <= self.cfg.retries {
+            let seq = self.link.send(cmd)?;
+            match self.link.await_reply(seq, Instant::now() + timeout)? {
+                Some(ReplyBody::Error { code, .. }) if code == "SEQ" && !resynced => {
+                    resynced = true
+                }
+                // Line noise hit the command: it was not executed, send it again.
+                Some(ReplyBody::Error { code, .. }) if code == "CHECKSUM" => attempt += 1,
+                Some(body) => return Ok(body),
+                None => attempt += 1,
+            }
+        }
+        Err(self.link.no_reply(cmd.mnemonic(), timeout))
+    }
+
+    fn expect_ok(&mut self, cmd: Command) -> Result<(), WheelError> {
+        match self.request(cmd)? {
+            ReplyBody::Ok => Ok(()),
+            other => Err(self.refused_or_unexpected(cmd.mnemonic(), other)),
+        }
+    }
+
+    /// Send the move (again only after `ER,SEQ`) and wait for its `AC`; `Some` when the move
+    /// already ended.
+    fn start_move(
+        &mut self,
+        cmd: Command,
+        deadline: Instant,
+    ) -> Result<Option<Odometry>, WheelError> {
+        let ack_timeout = Duration::from_millis(self.cfg.reply_timeout_ms);
+        let mut resent = false;
+        loop {
+            let seq = self.link.send(cmd)?;
+            self.link.active_move = Some(seq);
+            match self.link.await_reply(seq, (Instant::now() + ack_timeout).min(deadline))? {
+                Some(ReplyBody::Accepted) => return Ok(None),
+                Some(ReplyBody::Done(o)) => return Ok(Some(odometry(&o))),
+                Some(ReplyBody::Error { code, .. }) if code == "SEQ" && !resent => resent = true,
+                Some(other) => return Err(self.refused_or_unexpected(cmd.mnemonic(), other)),
+                None => break,
+            }
+        }
+        // No AC: never resend a move; ask what the controller is doing instead.
+        let state = self.request(Command::Status)?;
+        if let Some(body) = self.link.move_inbox.pop_front() {
+            return self.finish(body, cmd).map(|o| o.map(Some)).unwrap_or(Ok(None));
+        }
+        match state {
+            ReplyBody::Status { state: StateWord::Moving, .. } => {
+                tracing::warn!(port = %self.cfg.port, "AC lost; controller is moving, waiting for DN");
+                Ok(None)
+            }
+            _ => Err(self.link.no_reply("AC", ack_timeout)),
+        }
+    }
+
+    /// `Some(result)` when `body` ends the move, `None` for a duplicate AC.
+    fn finish(&self, body: ReplyBody, cmd: Command) -> Option<Result<Odometry, WheelError>> {
+        match body {
+            ReplyBody::Accepted => None,
+            ReplyBody::Done(o) => Some(Ok(odometry(&o))),
+            other => Some(Err(self.refused_or_unexpected(cmd.mnemonic(), other))),
+        }
+    }
+
+    fn run_move(&mut self, cmd: Command, timeout: Duration) -> Result<Odometry, WheelError> {
+        let deadline = Instant::now() + timeout;
+        self.link.last_bad = None;
+        self.link.move_inbox.clear();
+        if let Some(odo) = self.start_move(cmd, deadline)? {
+            return Ok(odo);
+        }
+        let seq = self.link.active_move.ok_or_else(|| not_connected(&self.cfg.port))?;
+        let interval = Duration::from_millis(self.cfg.heartbeat_interval_ms.max(1));
+        let mut next_hb = Instant::now() + interval;
+        loop {
+            while let Some(body) = self.link.move_inbox.pop_front() {
+                if let Some(result) = self.finish(body, cmd) {
+                    return result;
+                }
+            }
+            let now = Instant::now();
+            if now >= deadline {
+                return Err(self.link.no_reply("DN", timeout));
+            }
+            if now >= next_hb {
+                // Heartbeats are sent blind; their OKs are late replies, skipped quietly.
+                self.link.send(Command::Heartbeat)?;
+                next_hb = now + interval;
+            }
+            if let Some(body) = self.link.await_reply(seq, next_hb.min(deadline))? {
+                self.link.move_inbox.push_back(body);
+            }
+        }
+    }
+}
+
+fn odometry(o: &OdoFields) -> Odometry {
+    Odometry {
+        dz_mm: o.z_mm,
+        dy_mm: o.y_mm,
+        dtheta_rad: o.theta_rad,
+        stamp: Stamp(o.t_us.saturating_mul(1000)),
+    }
+}
+
+impl WheelController for SerialWheelController {
+    fn name(&self) -> &str {
+        &self.cfg.port
+    }
+
+    fn execute(&mut self, mv: Move, timeout: Duration) -> Result<Odometry, WheelError> {
+        let cmd = match mv {
+            Move::Translate { mm } => Command::Translate { mm },
+            Move::Rotate { rad } => Command::Rotate { rad },
+        };
+        if let Command::Translate { mm: v } | Command::Rotate { rad: v } = cmd {
+            if !v.is_finite() {
+                let message = format!("{mv:?} is not finite");
+                return Err(WheelError::Rejected {
+                    port: self.cfg.port.clone(),
+                    code: "RANGE".into(),
+                    message,
+                });
+            }
+        }
+        let result = self.run_move(cmd, timeout);
+        self.link.active_move = None;
+        result
+    }
+
+    fn stop(&mut self) -> Result<(), WheelError> {
+        self.expect_ok(Command::Stop)
+    }
+
+    fn heartbeat(&mut self) -> Result<(), WheelError> {
+        self.expect_ok(Command::Heartbeat)
+    }
+
+    fn status(&mut self) -> Result<WheelStatus, WheelError> {
+        match self.request(Command::Status)? {
+            ReplyBody::Status { state, t_us, detail } => Ok(WheelStatus {
+                state: match state {
+                    StateWord::Idle => WheelState::Idle,
+                    StateWord::Moving => WheelState::Moving,
+                    StateWord::Watchdog => WheelState::WatchdogStopped,
+                    StateWord::Fault => WheelState::Fault,
+                },
+                stamp: Stamp(t_us.saturating_mul(1000)),
+                detail,
+            }),
+            other => Err(self.refused_or_unexpected("SS", other)),
+        }
+    }
+
+    fn set_laser(&mut self, on: bool) -> Result<(), WheelError> {
+        self.expect_ok(Command::Laser { on })
+    }
+}
