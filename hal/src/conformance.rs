@@ -19,7 +19,10 @@ pub struct Violation {
 }
 
 fn fail<T>(device: &str, what: impl Into<String>) -> Result<T, Violation> {
-    Err(Violation { device: device.into(), what: what.into() })
+    Err(Violation {
+        device: device.into(),
+        what: what.into(),
+    })
 }
 
 /// Sequence numbers rise by one, stamps never go back.
@@ -29,17 +32,31 @@ fn check_meta(device: &str, prev: Option<FrameMeta>, meta: FrameMeta) -> Result<
             return fail(device, format!("sequence {} followed {}", meta.seq, p.seq));
         }
         if meta.stamp < p.stamp {
-            return fail(device, format!("stamp went back: {:?} after {:?}", meta.stamp, p.stamp));
+            return fail(
+                device,
+                format!("stamp went back: {:?} after {:?}", meta.stamp, p.stamp),
+            );
         }
     }
     Ok(())
 }
 
-fn check_size(device: &str, what: &str, img: &GrayImage, size: (u32, u32)) -> Result<(), Violation> {
+fn check_size(
+    device: &str,
+    what: &str,
+    img: &GrayImage,
+    size: (u32, u32),
+) -> Result<(), Violation> {
     if (img.width(), img.height()) != size || img.as_slice().is_empty() {
         return fail(
             device,
-            format!("{what} is {}x{}, expected {}x{}", img.width(), img.height(), size.0, size.1),
+            format!(
+                "{what} is {}x{}, expected {}x{}",
+                img.width(),
+                img.height(),
+                size.0,
+                size.1
+            ),
         );
     }
     Ok(())
@@ -58,7 +75,9 @@ pub fn laser_camera(
     }
     let mut prev = None;
     for i in 0..frames {
-        let f = cam.capture().or_else(|e| fail(&name, format!("capture {i}: {e}")))?;
+        let f = cam
+            .capture()
+            .or_else(|e| fail(&name, format!("capture {i}: {e}")))?;
         check_size(&name, "laser-on frame", &f.laser_on, size)?;
         if let Some(off) = &f.laser_off {
             check_size(&name, "laser-off frame", off, size)?;
@@ -83,7 +102,9 @@ pub fn stereo_camera(
     }
     let mut prev = None;
     for i in 0..frames {
-        let f = cam.capture().or_else(|e| fail(&name, format!("capture {i}: {e}")))?;
+        let f = cam
+            .capture()
+            .or_else(|e| fail(&name, format!("capture {i}: {e}")))?;
         check_size(&name, "left image", &f.left, size)?;
         check_size(&name, "right image", &f.right, size)?;
         check_meta(&name, prev, f.meta)?;
@@ -110,31 +131,50 @@ pub fn wheel_controller(
     let idle = |w: &mut dyn WheelController, when: &str| -> Result<(), Violation> {
         match w.status() {
             Ok(s) if s.state == WheelState::Idle => Ok(()),
-            Ok(s) => fail(&name, format!("status {when} is {:?}, expected Idle", s.state)),
+            Ok(s) => fail(
+                &name,
+                format!("status {when} is {:?}, expected Idle", s.state),
+            ),
             Err(e) => fail(&name, format!("status {when}: {e}")),
         }
     };
     idle(wheel, "before moving")?;
-    wheel.heartbeat().or_else(|e| fail(&name, format!("heartbeat: {e}")))?;
-    wheel.set_laser(false).or_else(|e| fail(&name, format!("laser off: {e}")))?;
-    wheel.set_laser(true).or_else(|e| fail(&name, format!("laser on: {e}")))?;
+    wheel
+        .heartbeat()
+        .or_else(|e| fail(&name, format!("heartbeat: {e}")))?;
+    wheel
+        .set_laser(false)
+        .or_else(|e| fail(&name, format!("laser off: {e}")))?;
+    wheel
+        .set_laser(true)
+        .or_else(|e| fail(&name, format!("laser on: {e}")))?;
 
-    let moves = [(Move::Translate { mm: translate_mm }, translate_mm), (Move::Rotate { rad: rotate_rad }, rotate_rad)];
+    let moves = [
+        (Move::Translate { mm: translate_mm }, translate_mm),
+        (Move::Rotate { rad: rotate_rad }, rotate_rad),
+    ];
     for (mv, size) in moves {
-        let odo = wheel.execute(mv, timeout).or_else(|e| fail(&name, format!("{mv:?}: {e}")))?;
+        let odo = wheel
+            .execute(mv, timeout)
+            .or_else(|e| fail(&name, format!("{mv:?}: {e}")))?;
         let (along, across) = match mv {
             Move::Translate { .. } => (odo.dz_mm, odo.dtheta_rad.abs() * 1000.0),
             Move::Rotate { .. } => (odo.dtheta_rad, (odo.dz_mm.abs() + odo.dy_mm.abs()) / 1000.0),
         };
         if (along - size).abs() > tolerance * size.abs() {
-            return fail(&name, format!("{mv:?} measured {along:.4}, beyond {tolerance} of the command"));
+            return fail(
+                &name,
+                format!("{mv:?} measured {along:.4}, beyond {tolerance} of the command"),
+            );
         }
         if across > tolerance * size.abs().max(1.0) {
             return fail(&name, format!("{mv:?} moved off its axis: {odo:?}"));
         }
         idle(wheel, "after a move")?;
     }
-    wheel.stop().or_else(|e| fail(&name, format!("stop: {e}")))?;
+    wheel
+        .stop()
+        .or_else(|e| fail(&name, format!("stop: {e}")))?;
     Ok(())
 }
 
@@ -147,7 +187,10 @@ mod tests {
 
     fn frame(seq: u64, stamp: u64) -> LaserFrame {
         LaserFrame {
-            meta: FrameMeta { seq, stamp: Stamp(stamp) },
+            meta: FrameMeta {
+                seq,
+                stamp: Stamp(stamp),
+            },
             laser_on: GrayImage::filled(8, 6, 0),
             laser_off: None,
         }
@@ -165,7 +208,10 @@ mod tests {
         let v = laser_camera(&mut cam, 2, (8, 6)).unwrap_err();
         assert!(v.what.contains("sequence 0 followed 0"), "{v}");
         let mut cam = ScriptedLaserCamera::new([Ok(frame(0, 0))]);
-        assert!(laser_camera(&mut cam, 1, (640, 480)).unwrap_err().what.contains("8x6"));
+        assert!(laser_camera(&mut cam, 1, (640, 480))
+            .unwrap_err()
+            .what
+            .contains("8x6"));
     }
 
     #[test]
@@ -177,13 +223,22 @@ mod tests {
 
     #[test]
     fn wheel_check_catches_odometry_in_the_wrong_direction() {
-        let idle = || WheelReply::Status(WheelStatus { state: WheelState::Idle, stamp: Stamp(0), detail: String::new() });
+        let idle = || {
+            WheelReply::Status(WheelStatus {
+                state: WheelState::Idle,
+                stamp: Stamp(0),
+                detail: String::new(),
+            })
+        };
         let mut w = ScriptedWheelController::new([
             idle(),
             WheelReply::Ok,
             WheelReply::Ok,
             WheelReply::Ok,
-            WheelReply::Odometry(Odometry { dz_mm: -300.0, ..Odometry::default() }),
+            WheelReply::Odometry(Odometry {
+                dz_mm: -300.0,
+                ..Odometry::default()
+            }),
         ]);
         let v = wheel_controller(&mut w, 300.0, 0.3, 0.1, Duration::from_secs(1)).unwrap_err();
         assert!(v.what.contains("measured -300"), "{v}");

@@ -95,7 +95,11 @@ pub enum CameraError {
     Busy { device: String, reason: String },
     /// Any other I/O failure.
     #[error("camera {device}: {source}")]
-    Io { device: String, #[source] source: std::io::Error },
+    Io {
+        device: String,
+        #[source]
+        source: std::io::Error,
+    },
 }
 
 impl CameraError {
@@ -131,12 +135,19 @@ impl CameraError {
     pub fn from_io(device: impl Into<String>, source: std::io::Error) -> Self {
         let device = device.into();
         match ErrorKind::from_io(&source) {
-            ErrorKind::NotFound => CameraError::NotFound { device, reason: source.to_string() },
+            ErrorKind::NotFound => CameraError::NotFound {
+                device,
+                reason: source.to_string(),
+            },
             ErrorKind::PermissionDenied => CameraError::PermissionDenied { device },
-            ErrorKind::Disconnected => {
-                CameraError::Disconnected { device, reason: source.to_string() }
-            }
-            ErrorKind::Busy => CameraError::Busy { device, reason: source.to_string() },
+            ErrorKind::Disconnected => CameraError::Disconnected {
+                device,
+                reason: source.to_string(),
+            },
+            ErrorKind::Busy => CameraError::Busy {
+                device,
+                reason: source.to_string(),
+            },
             _ => CameraError::Io { device, source },
         }
     }
@@ -154,7 +165,11 @@ pub enum WheelError {
     PermissionDenied { port: String },
     /// No reply, or the move did not finish, within the timeout.
     #[error("wheel controller {port}: no {waiting_for} within {timeout_ms} ms")]
-    Timeout { port: String, waiting_for: String, timeout_ms: u64 },
+    Timeout {
+        port: String,
+        waiting_for: String,
+        timeout_ms: u64,
+    },
     /// The port went away or the controller stopped answering; reconnect with backoff.
     #[error("wheel controller {port}: disconnected: {reason}")]
     Disconnected { port: String, reason: String },
@@ -166,13 +181,21 @@ pub enum WheelError {
     Busy { port: String },
     /// The controller refused the command (out of range, stopped by its watchdog, ...).
     #[error("wheel controller {port}: rejected ({code}): {message}")]
-    Rejected { port: String, code: String, message: String },
+    Rejected {
+        port: String,
+        code: String,
+        message: String,
+    },
     /// The port cannot be configured as asked (baud rate, settings).
     #[error("wheel controller {port}: unsupported: {reason}")]
     Unsupported { port: String, reason: String },
     /// Any other I/O failure.
     #[error("wheel controller {port}: {source}")]
-    Io { port: String, #[source] source: std::io::Error },
+    Io {
+        port: String,
+        #[source]
+        source: std::io::Error,
+    },
 }
 
 impl WheelError {

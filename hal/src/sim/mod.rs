@@ -3,4 +3,16 @@
 
 pub mod base;
 pub mod controller;
+pub mod laser;
+pub mod laser_params;
+pub mod raycast;
+mod render;
+pub mod rig;
+pub mod stereo;
+pub mod texture;
+pub mod topview;
 pub mod truth;
+pub mod world;
+mod world_check;
+
+pub use rig::default_rig;

@@ -1,0 +1,286 @@
+//! The simulated laser structured-light range finder: the dim band-pass view of the world
+//! plus the laser stripe, rendered from the geometry. Perception has to find the stripe in
+//! the pixels: nothing here hands it points.
+//!
+//! The fan is sampled densely in the calibrated laser plane from the emitter; each ray's
+//! nearest hit is kept when the camera sees it (a ray cast back from the camera centre meets
+//! nothing nearer), projected with the full distortion model, and splatted as a vertical
+//! Gaussian profile, max-accumulated. Consecutive rays landing on the same surface are
+//! interpolated per integer column, so the stripe centre in a column is where the geometry
+//! puts it rather than where the nearest ray happened to land.
+
+pub use super::laser_params::LaserSimParams;
+use super::raycast::{RayCaster, Surface};
+use super::render::{quantize, render_view_step, surface_value, world_from_mount, RayModel};
+use super::truth::GroundTruth;
+use super::world::World;
+use crate::camera::LaserLineCamera;
+use crate::error::CameraError;
+use crate::frame::{FrameMeta, LaserFrame};
+use crate::geometry::{LaserCameraCalibration, Pose2};
+use crate::image::GrayImage;
+use nalgebra::{Isometry3, Vector3};
+use std::sync::Arc;
+
+/// Where one laser ray met the world.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LaserHit {
+    /// The lit point, map `[z, y, up]`, mm.
+    pub point: Vector3<f64>,
+    /// Distance from the emitter, mm.
+    pub range_mm: f64,
+    /// The surface lit.
+    pub surface: Surface,
+    /// |cos| of the angle between the ray and the surface normal.
+    pub cos_incidence: f64,
+}
+
+/// The laser fan at `pose`: the emitter (map frame) and one entry per ray, right to left,
+/// `None` where the ray meets nothing within `max_range_mm`. Empty when the laser plane is
+/// unusable (zero normal, or containing the vertical through the robot).
+pub fn laser_fan(
+    world: &World,
+    calib: &LaserCameraCalibration,
+    params: &LaserSimParams,
+    pose: &Pose2,
+) -> (Vector3<f64>, Vec<Option<LaserHit>>) {
+    let robot = pose.to_isometry3();
+    let emitter = robot * nalgebra::Point3::from(Vector3::from(params.emitter_mm));
+    let Some((n_c, d_c)) = calib.laser_plane.normalized() else {
+        return (emitter.coords, Vec::new());
+    };
+    let wfc = world_from_mount(pose, &calib.mount);
+    let n = wfc.rotation * n_c;
+    let d = d_c + n.dot(&wfc.translation.vector);
+    let e = emitter.coords - n * (n.dot(&emitter.coords) - d);
+    let fwd = robot.rotation * Vector3::x();
+    let f = fwd - n * n.dot(&fwd);
+    if f.norm() < 1e-6 {
+        return (e, Vec::new());
+    }
+    let f = f.normalize();
+    let mut l = n.cross(&f);
+    if l.dot(&(robot.rotation * Vector3::y())) < 0.0 {
+        l = -l;
+    }
+    let k = &calib.intrinsics;
+    let hfov = 2.0 * (f64::from(k.width) * 0.5 / k.fx).atan();
+    let half = params.fan_half_angle_deg.to_radians();
+    let count = ((params.rays_per_column * f64::from(k.width) * 2.0 * half / hfov).ceil() as usize)
+        .clamp(16, 100_000);
+    let caster = RayCaster::new(world, e);
+    let hits = (0..count)
+        .map(|i| {
+            let a = -half + 2.0 * half * i as f64 / (count - 1) as f64;
+            let dir = f * a.cos() + l * a.sin();
+            caster.cast_within(&dir, params.max_range_mm).map(|h| LaserHit {
+                point: h.point,
+                range_mm: h.distance_mm,
+                surface: h.surface,
+                cos_incidence: h.cos_incidence,
+            })
+        })
+        .collect();
+    (e, hits)
+}
+
+/// A lit point as the camera sees it.
+#[derive(Debug, Clone, Copy)]
+struct Seen {
+    u: f64,
+    v: f64,
+    intensity: f64,
+    surface: Surface,
+    range: f64,
+}
+
+/// Render one capture at `pose`: the laser-on image and, when `params.laser_off_frame`, the
+/// laser-off image (same view, its own noise). Reproducible from `params.seed` and `seq`.
+pub fn render_laser(
+    world: &World,
+    calib: &LaserCameraCalibration,
+    params: &LaserSimParams,
+    pose: &Pose2,
+    seq: u64,
+) -> (GrayImage, Option<GrayImage>) {
+    let k = &calib.intrinsics;
+    let size = (k.width, k.height);
+    let wfc = world_from_mount(pose, &calib.mount);
+    let gain = (params.ambient_level / 128.0) as f32;
+    let sky = world.sky * gain;
+    let rays = RayModel::new(k);
+    let ambient = render_view_step(
+        world,
+        &rays,
+        size,
+        params.ambient_subsample,
+        k.fx,
+        &wfc,
+        |hit, fp, cache| match hit {
+            None => sky,
+            Some(h) => {
+                surface_value(world, h, fp, cache) * gain * (0.6 + 0.4 * h.cos_incidence as f32)
+            }
+        },
+    );
+    let mut on = ambient.clone();
+    let seen = visible_stripe(world, calib, params, pose, &wfc);
+    splat_stripe(&mut on, size, &seen, params.stripe_sigma_px);
+    let on_img = quantize(&on, size, params.noise_sigma, params.seed, seq, 1);
+    let off_img = params
+        .laser_off_frame
+        .then(|| quantize(&ambient, size, params.noise_sigma, params.seed, seq, 2));
+    (on_img, off_img)
+}
+
+/// The fan's hits that the camera sees, projected (with distortion), one per ray.
+fn visible_stripe(
+    world: &World,
+    calib: &LaserCameraCalibration,
+    params: &LaserSimParams,
+    pose: &Pose2,
+    wfc: &Isometry3<f64>,
+) -> Vec<Option<Seen>> {
+    let k = &calib.intrinsics;
+    let cfw = wfc.inverse();
+    let camera = RayCaster::new(world, wfc.translation.vector);
+    // Beyond the image corners the distortion polynomial may fold back: do not project there.
+    let r2_max = [
+        (0.0, 0.0),
+        (f64::from(k.width), 0.0),
+        (0.0, f64::from(k.height)),
+        (f64::from(k.width), f64::from(k.height)),
+    ]
+    .iter()
+    .map(|&(u, v)| k.unproject(u, v).norm_squared())
+    .fold(0.0, f64::max)
+        * 1.2;
+    let (_, hits) = laser_fan(world, calib, params, pose);
+    hits.into_iter()
+        .map(|hit| {
+            let h = hit?;
+            let pc = cfw * nalgebra::Point3::from(h.point);
+            if pc.z < 1.0 || (pc.x * pc.x + pc.y * pc.y) / (pc.z * pc.z) > r2_max {
+                return None;
+            }
+            if !camera.sees(&h.point, 1.0 + 0.002 * pc.coords.norm()) {
+                return None;
+            }
+            let px = k.project(&pc.coords)?;
+            Some(Seen {
+                u: px.x,
+                v: px.y,
+                intensity: params.intensity(h.range_mm, h.cos_incidence),
+                surface: h.surface,
+                range: h.range_mm,
+            })
+        })
+        .collect()
+}
+
+/// Add the stripe to `img`: Gaussian vertical profiles, max-accumulated, at every integer
+/// column between consecutive samples of one surface, and at isolated samples' columns.
+fn splat_stripe(img: &mut [f32], size: (u32, u32), seen: &[Option<Seen>], sigma: f64) {
+    let mut stripe = vec![0.0f32; img.len()];
+    let linked = |a: &Seen, b: &Seen| {
+        a.surface == b.surface
+            && (a.range - b.range).abs() < 30.0 + 0.03 * a.range
+            && (a.u - b.u).abs() < 4.0
+    };
+    for (i, s) in seen.iter().enumerate() {
+        let Some(a) = s else { continue };
+        let next = seen.get(i + 1).copied().flatten().filter(|b| linked(a, b));
+        let prev =
+            i.checked_sub(1).and_then(|j| seen.get(j).copied().flatten()).filter(|b| linked(b, a));
+        if let Some(b) = next {
+            let (lo, hi) = (a.u.min(b.u), a.u.max(b.u));
+            let mut x = lo.ceil();
+            while x <= hi {
+                let t = if (b.u - a.u).abs() > 1e-12 { (x - a.u) / (b.u - a.u) } else { 0.0 };
+                let v = a.v + t * (b.v - a.v);
+                let inten = a.intensity + t * (b.intensity - a.intensity);
+                splat(&mut stripe, size, x as i64, v, inten, sigma);
+                x += 1.0;
+            }
+        }
+        if next.is_none() || prev.is_none() {
+            splat(&mut stripe, size, a.u.round() as i64, a.v, a.intensity, sigma);
+        }
+    }
+    for (o, s) in img.iter_mut().zip(stripe) {
+        *o += s;
+    }
+}
+
+fn splat(stripe: &mut [f32], size: (u32, u32), x: i64, v: f64, intensity: f64, sigma: f64) {
+    let (w, h) = (i64::from(size.0), i64::from(size.1));
+    if x < 0 || x >= w || intensity <= 0.0 {
+        return;
+    }
+    let lo = (v - 4.0 * sigma).floor().max(0.0) as i64;
+    let hi = ((v + 4.0 * sigma).ceil() as i64).min(h - 1);
+    for r in lo..=hi {
+        let g = intensity * (-(r as f64 - v).powi(2) / (2.0 * sigma * sigma)).exp();
+        if let Some(p) = stripe.get_mut((r * w + x) as usize) {
+            *p = p.max(g as f32);
+        }
+    }
+}
+
+/// The simulated laser camera: renders the world from the true pose at each capture.
+#[derive(Debug)]
+pub struct SimLaserCamera {
+    world: Arc<World>,
+    calib: LaserCameraCalibration,
+    params: LaserSimParams,
+    truth: GroundTruth,
+    seq: u64,
+}
+
+impl SimLaserCamera {
+    /// A camera seeing `world` from wherever `truth` says the robot is. Fails with
+    /// [`CameraError::Unsupported`] on invalid parameters or an unusable calibration.
+    pub fn new(
+        world: Arc<World>,
+        calib: LaserCameraCalibration,
+        params: LaserSimParams,
+        truth: GroundTruth,
+    ) -> Result<Self, CameraError> {
+        let mut problems = params.validate("");
+        let k = &calib.intrinsics;
+        if !((1..=8192).contains(&k.width)
+            && (1..=8192).contains(&k.height)
+            && k.fx > 0.0
+            && k.fy > 0.0)
+        {
+            problems.push((
+                "intrinsics".into(),
+                "need 1..=8192 pixels and positive focal lengths".into(),
+            ));
+        }
+        if calib.laser_plane.normalized().is_none() {
+            problems.push(("laser_plane.normal".into(), "must be a non-zero vector".into()));
+        }
+        if !problems.is_empty() {
+            let reason =
+                problems.iter().map(|(k, r)| format!("{k}: {r}")).collect::<Vec<_>>().join("; ");
+            return Err(CameraError::Unsupported { device: "sim:laser".into(), reason });
+        }
+        Ok(SimLaserCamera { world, calib, params, truth, seq: 0 })
+    }
+}
+
+impl LaserLineCamera for SimLaserCamera {
+    fn name(&self) -> &str {
+        "sim:laser"
+    }
+
+    fn capture(&mut self) -> Result<LaserFrame, CameraError> {
+        let pose = self.truth.get();
+        let meta = FrameMeta { seq: self.seq, stamp: crate::clock::now() };
+        let (laser_on, laser_off) =
+            render_laser(&self.world, &self.calib, &self.params, &pose, self.seq);
+        self.seq += 1;
+        Ok(LaserFrame { meta, laser_on, laser_off })
+    }
+}

@@ -1,0 +1,194 @@
+//! The simulated stereo pair: both images ray cast through the pinhole models of a rectified
+//! [`StereoCalibration`] (the simulator delivers rectified images, so the calibration must
+//! say so), shaded mildly by incidence and distance, with sensor noise.
+
+use super::render::{quantize, render_view, surface_value, world_from_camera, RayModel};
+use super::truth::GroundTruth;
+use super::world::World;
+use crate::camera::StereoCamera;
+use crate::error::CameraError;
+use crate::frame::{FrameMeta, StereoFrame};
+use crate::geometry::{Pose2, StereoCalibration};
+use crate::image::GrayImage;
+use nalgebra::Isometry3;
+use serde::{Deserialize, Serialize};
+use std::sync::Arc;
+
+/// How the simulated stereo images look.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct StereoSimParams {
+    /// Gain applied to the surface gray level (exposure × analogue gain).
+    pub exposure: f64,
+    /// How much of the brightness follows the incidence cosine (0: none, 1: Lambertian).
+    pub incidence_shading: f64,
+    /// Distance (mm) at which a surface appears half as bright; light falls off mildly.
+    pub distance_falloff_mm: f64,
+    /// Standard deviation of the sensor noise, gray levels.
+    pub noise_sigma: f64,
+    /// Seed of the sensor noise; frames differ through their sequence number.
+    pub seed: u64,
+}
+
+impl Default for StereoSimParams {
+    fn default() -> Self {
+        StereoSimParams {
+            exposure: 1.0,
+            incidence_shading: 0.25,
+            distance_falloff_mm: 12_000.0,
+            noise_sigma: 1.5,
+            seed: 2,
+        }
+    }
+}
+
+impl StereoSimParams {
+    /// Every problem as `(key path, reason)`, keys prefixed with `key_prefix` (e.g.
+    /// `"sim.stereo"`); empty when the parameters are usable.
+    pub fn validate(&self, key_prefix: &str) -> Vec<(String, String)> {
+        let key = |k: &str| {
+            if key_prefix.is_empty() {
+                k.to_string()
+            } else {
+                format!("{key_prefix}.{k}")
+            }
+        };
+        let mut out = Vec::new();
+        let checks = [
+            ("exposure", self.exposure > 0.0 && self.exposure <= 10.0, "must be within (0, 10]"),
+            (
+                "incidence_shading",
+                (0.0..=1.0).contains(&self.incidence_shading),
+                "must be within 0..=1",
+            ),
+            ("distance_falloff_mm", self.distance_falloff_mm > 0.0, "must be > 0 (and may be inf)"),
+            ("noise_sigma", (0.0..=50.0).contains(&self.noise_sigma), "must be within 0..=50"),
+        ];
+        for (k, ok, why) in checks {
+            if !ok {
+                out.push((key(k), why.to_string()));
+            }
+        }
+        out
+    }
+}
+
+/// Check that `calib` describes rectified images: `rectified = true`, no distortion, identical
+/// intrinsics, no rotation and a pure x baseline with the right camera to the right.
+pub fn check_rectified(calib: &StereoCalibration) -> Result<(), String> {
+    let [tx, ty, tz] = calib.translation_right_from_left_mm;
+    let k = &calib.left;
+    if !calib.rectified {
+        Err("the simulator renders rectified images: set `rectified = true`".into())
+    } else if calib.left != calib.right {
+        Err("left and right intrinsics must be identical".into())
+    } else if k.distortion.iter().any(|&d| d != 0.0) {
+        Err("rectified images have no distortion: set it to zeros".into())
+    } else if calib.rotation_right_from_left.iter().any(|r| r.abs() > 1e-9) {
+        Err("rotation_right_from_left must be zero for rectified images".into())
+    } else if !(tx < 0.0 && ty.abs() < 1e-9 && tz.abs() < 1e-9) {
+        Err(format!(
+            "translation_right_from_left_mm must be [-baseline, 0, 0], not [{tx}, {ty}, {tz}]"
+        ))
+    } else if !((1..=8192).contains(&k.width)
+        && (1..=8192).contains(&k.height)
+        && k.fx > 0.0
+        && k.fy > 0.0)
+    {
+        Err("intrinsics need 1..=8192 pixels and positive focal lengths".into())
+    } else {
+        Ok(())
+    }
+}
+
+/// Render the left and right images at `pose`, reproducible from `params.seed` and `seq`.
+/// Fails when the calibration is not rectified (see [`check_rectified`]).
+pub fn render_stereo(
+    world: &World,
+    calib: &StereoCalibration,
+    params: &StereoSimParams,
+    pose: &Pose2,
+    seq: u64,
+) -> Result<(GrayImage, GrayImage), String> {
+    check_rectified(calib)?;
+    let left = world_from_camera(pose, &calib.left_mount.robot_from_camera());
+    let right = world_from_camera(pose, &calib.robot_from_right());
+    Ok((
+        render_one(world, calib, params, &left, seq, 1),
+        render_one(world, calib, params, &right, seq, 2),
+    ))
+}
+
+fn render_one(
+    world: &World,
+    calib: &StereoCalibration,
+    params: &StereoSimParams,
+    wfc: &Isometry3<f64>,
+    seq: u64,
+    tag: u64,
+) -> GrayImage {
+    let k = &calib.left;
+    let size = (k.width, k.height);
+    let gain = params.exposure as f32;
+    let shading = params.incidence_shading as f32;
+    let falloff = params.distance_falloff_mm;
+    let values =
+        render_view(world, &RayModel::new(k), size, k.fx, wfc, |hit, fp, cache| match hit {
+            None => world.sky * gain,
+            Some(h) => {
+                let light = (1.0 - shading + shading * h.cos_incidence as f32)
+                    / (1.0 + (h.distance_mm / falloff) as f32);
+                surface_value(world, h, fp, cache) * gain * light
+            }
+        });
+    quantize(&values, size, params.noise_sigma, params.seed, seq, tag)
+}
+
+/// The simulated stereo pair: renders the world from the true pose at each capture.
+#[derive(Debug)]
+pub struct SimStereoCamera {
+    world: Arc<World>,
+    calib: StereoCalibration,
+    params: StereoSimParams,
+    truth: GroundTruth,
+    seq: u64,
+}
+
+impl SimStereoCamera {
+    /// A stereo pair seeing `world` from wherever `truth` says the robot is. Fails with
+    /// [`CameraError::Unsupported`] on invalid parameters or a calibration that is not
+    /// rectified.
+    pub fn new(
+        world: Arc<World>,
+        calib: StereoCalibration,
+        params: StereoSimParams,
+        truth: GroundTruth,
+    ) -> Result<Self, CameraError> {
+        let unsupported =
+            |reason: String| CameraError::Unsupported { device: "sim:stereo".into(), reason };
+        check_rectified(&calib).map_err(unsupported)?;
+        let problems = params.validate("");
+        if !problems.is_empty() {
+            return Err(unsupported(
+                problems.iter().map(|(k, r)| format!("{k}: {r}")).collect::<Vec<_>>().join("; "),
+            ));
+        }
+        Ok(SimStereoCamera { world, calib, params, truth, seq: 0 })
+    }
+}
+
+impl StereoCamera for SimStereoCamera {
+    fn name(&self) -> &str {
+        "sim:stereo"
+    }
+
+    fn capture(&mut self) -> Result<StereoFrame, CameraError> {
+        let pose = self.truth.get();
+        let stamp = crate::clock::now();
+        let (left, right) = render_stereo(&self.world, &self.calib, &self.params, &pose, self.seq)
+            .map_err(|reason| CameraError::Unsupported { device: "sim:stereo".into(), reason })?;
+        let meta = FrameMeta { seq: self.seq, stamp };
+        self.seq += 1;
+        Ok(StereoFrame { meta, right_stamp: crate::clock::now(), left, right })
+    }
+}

@@ -1,0 +1,390 @@
+//! Procedural face textures, evaluated at face coordinates (`s` mm along the edge, `h` mm up;
+//! the floor and object caps use map `[z, y]`).
+//!
+//! A `blobs` texture is a field of soft-edged ellipses. The face plane is cut into square cells
+//! of 1.5 × the largest blob diameter; each cell holds a Poisson number of blobs drawn from
+//! `hash(seed, face, cell)`, so nothing per blob is stored and any point is evaluated from the
+//! 2 × 2 cells around it (no blob reaches further than half a cell). Each blob is one
+//! scale-space extremum, so `features_per_m2` is roughly the SIFT keypoint density. Edges are
+//! soft in proportion to the blob size and widened by the pixel footprint, which keeps far
+//! surfaces from shimmering; `plain` (or 0 features) is a flat value with an optional faint
+//! long-wavelength gradient that SIFT does not lock onto.
+
+use serde::Deserialize;
+
+/// Which procedural pattern a surface carries.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Pattern {
+    /// A uniform value (plus `gradient`): featureless.
+    #[default]
+    Plain,
+    /// Soft-edged random ellipses, `features_per_m2` of them per square metre.
+    Blobs,
+}
+
+/// A texture as written in a world file.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct TextureSpec {
+    /// `"blobs"` or `"plain"`.
+    pub pattern: Pattern,
+    /// Mean number of blobs (≈ SIFT features) per square metre of surface; 0 is featureless.
+    pub features_per_m2: f64,
+    /// Seed of the blob field; faces of one object differ through their edge index.
+    pub seed: u64,
+    /// Background gray level, 0–255.
+    pub base: f64,
+    /// Largest blob amplitude in gray levels (each blob gets ±50–100 % of it).
+    pub contrast: f64,
+    /// Amplitude (gray levels) of a faint smooth variation with a period of metres.
+    pub gradient: f64,
+    /// Smallest blob diameter, mm.
+    pub blob_min_mm: f64,
+    /// Largest blob diameter, mm.
+    pub blob_max_mm: f64,
+}
+
+impl Default for TextureSpec {
+    fn default() -> Self {
+        TextureSpec {
+            pattern: Pattern::Plain,
+            features_per_m2: 0.0,
+            seed: 0,
+            base: 128.0,
+            contrast: 70.0,
+            gradient: 0.0,
+            blob_min_mm: 25.0,
+            blob_max_mm: 90.0,
+        }
+    }
+}
+
+impl TextureSpec {
+    /// Problems with the numbers, as `(key relative to the texture, reason)`.
+    pub fn problems(&self) -> Vec<(&'static str, String)> {
+        let mut out = Vec::new();
+        let finite = [
+            ("features_per_m2", self.features_per_m2),
+            ("base", self.base),
+            ("contrast", self.contrast),
+            ("gradient", self.gradient),
+            ("blob_min_mm", self.blob_min_mm),
+            ("blob_max_mm", self.blob_max_mm),
+        ];
+        for (k, v) in finite {
+            if !v.is_finite() {
+                out.push((k, format!("must be a finite number, not {v}")));
+            }
+        }
+        if !(0.0..=2000.0).contains(&self.features_per_m2) {
+            out.push(("features_per_m2", "must be within 0..=2000".to_string()));
+        }
+        if !(0.0..=255.0).contains(&self.base) {
+            out.push(("base", "is a gray level and must be within 0..=255".to_string()));
+        }
+        if !(0.0..=255.0).contains(&self.contrast) {
+            out.push(("contrast", "must be within 0..=255".to_string()));
+        }
+        if self.blob_min_mm.is_nan() || self.blob_min_mm < 1.0 {
+            out.push(("blob_min_mm", "must be at least 1 mm".to_string()));
+        }
+        if !(self.blob_min_mm..=1000.0).contains(&self.blob_max_mm) {
+            out.push(("blob_max_mm", "must be within blob_min_mm..=1000".to_string()));
+        }
+        out
+    }
+}
+
+/// A texture ready to evaluate: the spec with its per-surface key and derived constants.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Texture {
+    blobs: bool,
+    key: u64,
+    base: f32,
+    contrast: f32,
+    gradient: f32,
+    cell: f32,
+    /// Mean and `exp(-mean)` of the per-cell Poisson count.
+    lambda: f32,
+    exp_neg_lambda: f32,
+    rmin: f32,
+    rspan: f32,
+    phase: f32,
+}
+
+impl Texture {
+    /// Compile `spec` for one surface; `surface_key` makes faces sharing a spec differ.
+    pub fn new(spec: &TextureSpec, surface_key: u64) -> Self {
+        let key = mix(spec.seed ^ mix(surface_key.wrapping_add(0x51_7cc1_b727_220a)));
+        let cell = (1.5 * spec.blob_max_mm).max(1.0) as f32;
+        let lambda = spec.features_per_m2 as f32 * (cell * 1e-3) * (cell * 1e-3);
+        Texture {
+            blobs: spec.pattern == Pattern::Blobs && spec.features_per_m2 > 0.0,
+            key,
+            base: spec.base as f32,
+            contrast: spec.contrast as f32,
+            gradient: spec.gradient as f32,
+            cell,
+            lambda: lambda.min(60.0),
+            exp_neg_lambda: (-lambda.min(60.0)).exp(),
+            rmin: 0.5 * spec.blob_min_mm as f32,
+            rspan: 0.5 * (spec.blob_max_mm - spec.blob_min_mm) as f32,
+            phase: unit(mix(key ^ 0xa5a5)) * std::f32::consts::TAU,
+        }
+    }
+
+    /// The gray value (not clamped) at `(s, h)` mm, for a pixel covering `footprint_mm`.
+    pub fn sample(&self, s: f64, h: f64, footprint_mm: f64) -> f32 {
+        self.eval(s, h, footprint_mm, |i, j, f| f(&self.decode(i, j)))
+    }
+
+    /// As [`sample`](Self::sample), reusing cells decoded for neighbouring pixels.
+    pub fn sample_cached(
+        &self,
+        cache: &mut TextureCache,
+        s: f64,
+        h: f64,
+        footprint_mm: f64,
+    ) -> f32 {
+        self.eval(s, h, footprint_mm, |i, j, f| {
+            let slot = cache.slot(self.key, i, j);
+            if !(slot.valid && slot.key == self.key && slot.i == i && slot.j == j) {
+                *slot = self.decode(i, j);
+            }
+            f(slot)
+        })
+    }
+
+    fn eval<C>(&self, s: f64, h: f64, footprint_mm: f64, mut with_cell: C) -> f32
+    where
+        C: FnMut(i64, i64, &mut dyn FnMut(&Cell) -> f32) -> f32,
+    {
+        let (s, h) = (s as f32, h as f32);
+        let mut v = self.base;
+        if self.gradient != 0.0 {
+            let w = std::f32::consts::TAU / 2700.0;
+            v += self.gradient * ((s * w + self.phase).sin() * (h * w * 0.8 - self.phase).cos());
+        }
+        if !self.blobs {
+            return v;
+        }
+        // The 2 × 2 cells around the nearest cell corner hold every blob that can reach (s, h).
+        let (gs, gh) = (s / self.cell, h / self.cell);
+        let (i0, j0) = ((gs - 0.5).floor() as i64, (gh - 0.5).floor() as i64);
+        let fp = footprint_mm.max(0.0) as f32;
+        for i in i0..=i0 + 1 {
+            for j in j0..=j0 + 1 {
+                v += with_cell(i, j, &mut |c: &Cell| c.value(s, h, fp));
+            }
+        }
+        v
+    }
+
+    /// The blobs of cell `(i, j)`: a pure function of the key and the cell.
+    fn decode(&self, i: i64, j: i64) -> Cell {
+        let mut rng = CellRng(hash_cell(self.key, i, j));
+        let count =
+            (poisson(rng.pair().0, self.lambda, self.exp_neg_lambda) as usize).min(MAX_BLOBS);
+        let mut cell = Cell {
+            key: self.key,
+            i,
+            j,
+            valid: true,
+            n: count as u8,
+            blobs: [Blob::default(); MAX_BLOBS],
+        };
+        for b in cell.blobs.iter_mut().take(count) {
+            let (us, uh) = rng.pair();
+            let (u_size, u_aspect) = rng.pair();
+            let (u_angle, u_c) = rng.pair();
+            let a = self.rmin + self.rspan * u_size;
+            let (sin, cos) = (u_angle * std::f32::consts::PI).sin_cos();
+            let sign = if u_c < 0.5 { -1.0 } else { 1.0 };
+            *b = Blob {
+                cs: (i as f32 + us) * self.cell,
+                ch: (j as f32 + uh) * self.cell,
+                a,
+                inv_a: 1.0 / a,
+                inv_b: 1.0 / (a * (0.45 + 0.55 * u_aspect)),
+                cos,
+                sin,
+                amp: sign * self.contrast * (0.5 + 0.5 * (2.0 * u_c).fract()),
+            };
+        }
+        cell
+    }
+}
+
+/// At most this many blobs per cell (a Poisson tail beyond it is cut).
+const MAX_BLOBS: usize = 16;
+const CACHE_SLOTS: usize = 32;
+
+/// One decoded blob: centre, semi-axes, orientation and signed amplitude.
+#[derive(Debug, Clone, Copy, Default)]
+struct Blob {
+    cs: f32,
+    ch: f32,
+    a: f32,
+    inv_a: f32,
+    inv_b: f32,
+    cos: f32,
+    sin: f32,
+    amp: f32,
+}
+
+/// The decoded blobs of one cell of one texture.
+#[derive(Debug, Clone, Copy, Default)]
+struct Cell {
+    key: u64,
+    i: i64,
+    j: i64,
+    valid: bool,
+    n: u8,
+    blobs: [Blob; MAX_BLOBS],
+}
+
+impl Cell {
+    fn value(&self, s: f32, h: f32, fp: f32) -> f32 {
+        let mut v = 0.0;
+        for b in self.blobs.iter().take(self.n as usize) {
+            let (ds, dh) = (s - b.cs, h - b.ch);
+            // Edge softness in units of the semi-axis: proportional to size, widened by the
+            // pixel footprint; beyond half the blob is faded instead of blurred further.
+            let mut w = 0.25 + fp * b.inv_a;
+            let mut fade = 1.0;
+            if w > 0.5 {
+                fade = 0.5 / w;
+                w = 0.5;
+            }
+            let reach = b.a * (1.0 + w);
+            if ds * ds + dh * dh >= reach * reach {
+                continue;
+            }
+            let x = (ds * b.cos + dh * b.sin) * b.inv_a;
+            let y = (dh * b.cos - ds * b.sin) * b.inv_b;
+            let r = (x * x + y * y).sqrt();
+            let t = ((1.0 + w - r) / (2.0 * w)).clamp(0.0, 1.0);
+            v += b.amp * t * t * (3.0 - 2.0 * t) * fade;
+        }
+        v
+    }
+}
+
+/// Cells decoded for recent pixels, so neighbouring pixels on one surface do not redo the
+/// hashing; one per rendering thread. Purely a speed-up: results are identical without it.
+#[derive(Debug, Clone)]
+pub struct TextureCache {
+    slots: Vec<Cell>,
+}
+
+impl Default for TextureCache {
+    fn default() -> Self {
+        TextureCache { slots: vec![Cell::default(); CACHE_SLOTS] }
+    }
+}
+
+impl TextureCache {
+    fn slot(&mut self, key: u64, i: i64, j: i64) -> &mut Cell {
+        let k = (key ^ (i as u64).wrapping_mul(0x9e37_79b9) ^ (j as u64).wrapping_mul(0x85eb_ca6b))
+            as usize;
+        let len = self.slots.len();
+        // `slots` is never empty; the modulo keeps the index in range regardless.
+        &mut self.slots[(k ^ (k >> 17)) % len]
+    }
+}
+
+/// The splitmix64 finaliser: a good 64-bit mixing function.
+pub(crate) fn mix(mut z: u64) -> u64 {
+    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+    z ^ (z >> 31)
+}
+
+fn hash_cell(key: u64, i: i64, j: i64) -> u64 {
+    mix(key ^ mix((i as u64).wrapping_mul(0x9e37_79b9_7f4a_7c15) ^ (j as u64).rotate_left(32)))
+}
+
+/// A uniform in [0, 1) from the top 24 bits.
+fn unit(x: u64) -> f32 {
+    (x >> 40) as f32 * (1.0 / (1u64 << 24) as f32)
+}
+
+const GOLDEN: u64 = 0x9e37_79b9_7f4a_7c15;
+
+/// A tiny counter-based stream of uniforms for one cell.
+struct CellRng(u64);
+
+impl CellRng {
+    /// Two independent uniforms in [0, 1) from one 64-bit draw.
+    fn pair(&mut self) -> (f32, f32) {
+        self.0 = self.0.wrapping_add(GOLDEN);
+        let x = mix(self.0);
+        (unit(x), unit(x << 24))
+    }
+}
+
+/// A Poisson count by inversion, capped so a dense texture stays cheap.
+fn poisson(u: f32, lambda: f32, exp_neg_lambda: f32) -> u32 {
+    let (mut k, mut p, mut cdf) = (0u32, exp_neg_lambda, exp_neg_lambda);
+    while u > cdf && k < 24 {
+        k += 1;
+        p *= lambda / k as f32;
+        cdf += p;
+    }
+    k
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn blobs(f: f64) -> TextureSpec {
+        TextureSpec { pattern: Pattern::Blobs, features_per_m2: f, seed: 7, ..Default::default() }
+    }
+
+    #[test]
+    fn featureless_is_constant() {
+        let t = Texture::new(&blobs(0.0), 3);
+        for k in 0..100 {
+            assert_eq!(t.sample(k as f64 * 37.0, k as f64 * 11.0, 1.0), 128.0);
+        }
+    }
+
+    #[test]
+    fn blobs_vary_and_are_deterministic() {
+        let t = Texture::new(&blobs(150.0), 3);
+        let a: Vec<f32> = (0..2000).map(|k| t.sample(k as f64 * 3.0, 500.0, 1.0)).collect();
+        let b: Vec<f32> = (0..2000).map(|k| t.sample(k as f64 * 3.0, 500.0, 1.0)).collect();
+        assert_eq!(a, b);
+        let spread =
+            a.iter().cloned().fold(f32::MIN, f32::max) - a.iter().cloned().fold(f32::MAX, f32::min);
+        assert!(spread > 40.0, "spread {spread}");
+        let other = Texture::new(&blobs(150.0), 4);
+        let c: Vec<f32> = (0..2000).map(|k| other.sample(k as f64 * 3.0, 500.0, 1.0)).collect();
+        assert_ne!(a, c);
+    }
+
+    #[test]
+    fn cache_gives_identical_values() {
+        let t = Texture::new(&blobs(300.0), 9);
+        let u = Texture::new(&blobs(80.0), 10);
+        let mut cache = TextureCache::default();
+        for k in 0..5000 {
+            let (s, h) = (k as f64 * 1.7 - 3000.0, (k % 97) as f64 * 13.0);
+            for tex in [&t, &u] {
+                assert_eq!(tex.sample(s, h, 2.0), tex.sample_cached(&mut cache, s, h, 2.0));
+            }
+        }
+    }
+
+    #[test]
+    fn poisson_mean_matches() {
+        let lambda: f32 = 2.5;
+        let n = 20000;
+        let mut rng = CellRng(1);
+        let sum: u32 = (0..n).map(|_| poisson(rng.pair().0, lambda, (-lambda).exp())).sum();
+        let mean = sum as f32 / n as f32;
+        assert!((mean - lambda).abs() < 0.1, "{mean}");
+    }
+}

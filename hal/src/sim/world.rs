@@ -1,0 +1,300 @@
+//! The simulator's world: a 2.5-D scene of vertical extruded polygons in the map frame.
+//!
+//! A world file is TOML; lengths in mm, points `[z, y]` in the map frame (z forward from the
+//! start pose, y to its left):
+//!
+//! ```toml
+//! name = "lab"                 # free text
+//! sky = 18                     # gray level where a ray meets nothing (optional, default 18)
+//!
+//! [floor]                      # optional texture of the floor (height 0), at map [z, y]
+//! pattern = "blobs"            # "blobs" or "plain"
+//! features_per_m2 = 40
+//! base = 95
+//! contrast = 25
+//!
+//! [[objects]]
+//! name = "north wall"
+//! kind = "wall"                # free label (wall, box, leg, shelf, panel, ...): top-view colour
+//! polygon = [[4500, 2500], [4500, -2500]]
+//! closed = false               # an open polyline, seen from both sides (default true: a solid)
+//! bottom_mm = 0                # default 0
+//! top_mm = 2400
+//! texture = { pattern = "blobs", features_per_m2 = 120, seed = 1, base = 150, contrast = 70 }
+//! faces = [{ edge = 0, texture = { pattern = "plain", base = 200 } }]   # per-face overrides
+//! ```
+//!
+//! Texture keys (all optional): `pattern`, `features_per_m2`, `seed`, `base`, `contrast`,
+//! `gradient`, `blob_min_mm`, `blob_max_mm` (see [`TextureSpec`]). Face `k` of an object is its
+//! edge from point `k` to point `k + 1` (for a closed polygon the last edge returns to point 0);
+//! face coordinates are `s` = mm from point `k` along the edge and `h` = mm above the floor.
+//! A closed object also has a top and (when `bottom_mm > 0`) a bottom cap, textured like its
+//! sides at map `[z, y]`. Unknown keys are errors; after parsing, the world is checked for
+//! degenerate or self-intersecting polygons, `top_mm <= bottom_mm` and non-finite numbers.
+
+use super::texture::{Texture, TextureSpec};
+use serde::Deserialize;
+use std::path::{Path, PathBuf};
+
+/// Why a world file could not be used.
+#[derive(Debug, thiserror::Error)]
+pub enum WorldError {
+    /// The file could not be read.
+    #[error("{}: {source}", path.display())]
+    Read {
+        /// The file.
+        path: PathBuf,
+        /// The I/O error.
+        #[source]
+        source: std::io::Error,
+    },
+    /// The text is not TOML, or does not match the format (wrong type, unknown key, ...).
+    #[error("{}:{line}: {key}: {message}", path.display())]
+    Parse {
+        /// The file (or the origin name given to [`World::from_toml_str`]).
+        path: PathBuf,
+        /// The key path, e.g. `objects[3].polygon`; empty for a TOML syntax error.
+        key: String,
+        /// 1-based line of the offending text; 0 when unknown.
+        line: usize,
+        /// What is wrong.
+        message: String,
+    },
+    /// The file parses but describes an impossible world.
+    #[error("{}: {key}: {reason}", path.display())]
+    Invalid {
+        /// The file.
+        path: PathBuf,
+        /// The key path of the offending value.
+        key: String,
+        /// What is wrong.
+        reason: String,
+    },
+}
+
+/// A per-face texture override.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FaceOverride {
+    /// The edge index (face `k` runs from point `k` to point `k + 1`).
+    pub edge: usize,
+    /// The texture of that face.
+    pub texture: TextureSpec,
+}
+
+/// One extruded polygon as written in the file.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ObjectSpec {
+    /// Free text, for messages.
+    pub name: String,
+    /// Free label (wall, box, leg, shelf, panel, ...), used for the top-view colour.
+    pub kind: String,
+    /// Vertices `[z, y]` in mm, map frame.
+    pub polygon: Vec<[f64; 2]>,
+    /// A solid polygon (true, default) or an open polyline seen from both sides.
+    #[serde(default = "default_closed")]
+    pub closed: bool,
+    /// Height of the lower end above the floor, mm.
+    #[serde(default)]
+    pub bottom_mm: f64,
+    /// Height of the upper end above the floor, mm.
+    pub top_mm: f64,
+    /// The texture of every face and of the caps.
+    #[serde(default)]
+    pub texture: TextureSpec,
+    /// Per-face texture overrides.
+    #[serde(default)]
+    pub faces: Vec<FaceOverride>,
+}
+
+fn default_closed() -> bool {
+    true
+}
+
+fn default_sky() -> f64 {
+    18.0
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct WorldFile {
+    name: String,
+    #[serde(default = "default_sky")]
+    sky: f64,
+    #[serde(default)]
+    floor: Option<TextureSpec>,
+    #[serde(default)]
+    objects: Vec<ObjectSpec>,
+}
+
+/// One vertical face: a polygon edge extruded from `bottom_mm` to `top_mm`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Face {
+    /// Index of the object in [`World::objects`].
+    pub object: usize,
+    /// Edge index within the object.
+    pub edge: usize,
+    /// Start point `[z, y]`, mm.
+    pub a: [f64; 2],
+    /// End point `[z, y]`, mm.
+    pub b: [f64; 2],
+    /// Edge length, mm.
+    pub length_mm: f64,
+    /// Lower end, mm above the floor.
+    pub bottom_mm: f64,
+    /// Upper end, mm above the floor.
+    pub top_mm: f64,
+    /// Outward unit normal `[z, y]` of a closed object's face; `None` for open polylines.
+    pub outward: Option<[f64; 2]>,
+    /// The face's texture, at `(s, h)`.
+    pub texture: Texture,
+}
+
+/// One object, with its compiled cap texture.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Object {
+    /// The object as written.
+    pub spec: ObjectSpec,
+    /// The texture of the top and bottom caps, at map `[z, y]`.
+    pub cap_texture: Texture,
+}
+
+/// A loaded, validated world.
+#[derive(Debug, Clone, PartialEq)]
+pub struct World {
+    /// The world's name.
+    pub name: String,
+    /// Where it came from (file path or origin name), for messages.
+    pub origin: PathBuf,
+    /// Gray level where a ray meets nothing.
+    pub sky: f32,
+    /// The floor's texture, at map `[z, y]`.
+    pub floor: Texture,
+    /// The objects, in file order.
+    pub objects: Vec<Object>,
+    /// All faces of all objects.
+    pub faces: Vec<Face>,
+}
+
+impl World {
+    /// Read and validate a world file.
+    pub fn load(path: &Path) -> Result<World, WorldError> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|source| WorldError::Read { path: path.to_path_buf(), source })?;
+        World::from_toml_str(&text, &path.display().to_string())
+    }
+
+    /// Parse and validate world text; `origin_name` stands for the file in messages.
+    pub fn from_toml_str(text: &str, origin_name: &str) -> Result<World, WorldError> {
+        let path = PathBuf::from(origin_name);
+        let parse_err = |key: String, e: toml::de::Error| WorldError::Parse {
+            path: path.clone(),
+            key,
+            line: e.span().map(|s| line_of(text, s.start)).unwrap_or(0),
+            message: e.message().to_string(),
+        };
+        let de = toml::Deserializer::parse(text).map_err(|e| parse_err(String::new(), e))?;
+        let file: WorldFile = serde_path_to_error::deserialize(de).map_err(|e| {
+            let key = e.path().to_string();
+            parse_err(key, e.into_inner())
+        })?;
+        super::world_check::check(&file.name, file.sky, file.floor.as_ref(), &file.objects)
+            .map_err(|(key, reason)| WorldError::Invalid { path: path.clone(), key, reason })?;
+        Ok(World::build(file, path))
+    }
+
+    fn build(file: WorldFile, origin: PathBuf) -> World {
+        let floor = Texture::new(&file.floor.unwrap_or_default(), 0xf100_f100);
+        let mut faces = Vec::new();
+        let mut objects = Vec::new();
+        for (oi, spec) in file.objects.into_iter().enumerate() {
+            let obj_key = super::texture::mix(name_hash(&spec.name) ^ oi as u64);
+            let n = spec.polygon.len();
+            let edges = if spec.closed { n } else { n.saturating_sub(1) };
+            let ccw = signed_area(&spec.polygon) > 0.0;
+            for k in 0..edges {
+                let (a, b) = (spec.polygon[k], spec.polygon[(k + 1) % n]);
+                let (dz, dy) = (b[0] - a[0], b[1] - a[1]);
+                let length_mm = dz.hypot(dy);
+                // For a counter-clockwise polygon the outside is on the right of each edge.
+                let sign = if ccw { 1.0 } else { -1.0 };
+                let outward = spec.closed.then(|| [sign * dy / length_mm, -sign * dz / length_mm]);
+                let tex = spec
+                    .faces
+                    .iter()
+                    .rev()
+                    .find(|o| o.edge == k)
+                    .map_or(&spec.texture, |o| &o.texture);
+                faces.push(Face {
+                    object: oi,
+                    edge: k,
+                    a,
+                    b,
+                    length_mm,
+                    bottom_mm: spec.bottom_mm,
+                    top_mm: spec.top_mm,
+                    outward,
+                    texture: Texture::new(tex, obj_key ^ (k as u64 + 1)),
+                });
+            }
+            let cap_texture = Texture::new(&spec.texture, obj_key ^ 0xcafe);
+            objects.push(Object { spec, cap_texture });
+        }
+        World { name: file.name, origin, sky: file.sky as f32, floor, objects, faces }
+    }
+
+    /// The bounding box `([z_min, y_min], [z_max, y_max])` of all objects; a 1 m box around
+    /// the origin for an empty world.
+    pub fn bounds(&self) -> ([f64; 2], [f64; 2]) {
+        let mut lo = [f64::INFINITY; 2];
+        let mut hi = [f64::NEG_INFINITY; 2];
+        for p in self.objects.iter().flat_map(|o| o.spec.polygon.iter()) {
+            for k in 0..2 {
+                lo[k] = lo[k].min(p[k]);
+                hi[k] = hi[k].max(p[k]);
+            }
+        }
+        if lo[0] > hi[0] {
+            return ([-1000.0; 2], [1000.0; 2]);
+        }
+        (lo, hi)
+    }
+
+    /// The distance in mm from `[z, y]` to the nearest face, in plan view (heights ignored).
+    pub fn clearance_mm(&self, p: [f64; 2]) -> f64 {
+        self.faces.iter().map(|f| point_segment_distance(p, f.a, f.b)).fold(f64::INFINITY, f64::min)
+    }
+}
+
+/// Twice the signed area's half: positive for a counter-clockwise polygon (z right, y up).
+pub(crate) fn signed_area(poly: &[[f64; 2]]) -> f64 {
+    let n = poly.len();
+    (0..n)
+        .map(|i| {
+            let (a, b) = (poly[i], poly[(i + 1) % n]);
+            a[0] * b[1] - b[0] * a[1]
+        })
+        .sum::<f64>()
+        * 0.5
+}
+
+/// Distance from `p` to the segment `a`–`b`.
+pub(crate) fn point_segment_distance(p: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
+    let (ez, ey) = (b[0] - a[0], b[1] - a[1]);
+    let len2 = ez * ez + ey * ey;
+    let t = if len2 > 0.0 {
+        (((p[0] - a[0]) * ez + (p[1] - a[1]) * ey) / len2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    (p[0] - a[0] - t * ez).hypot(p[1] - a[1] - t * ey)
+}
+
+fn name_hash(s: &str) -> u64 {
+    s.bytes().fold(0xcbf2_9ce4_8422_2325, |h, b| (h ^ b as u64).wrapping_mul(0x100_0000_01b3))
+}
+
+fn line_of(text: &str, byte: usize) -> usize {
+    text.as_bytes().iter().take(byte).filter(|&&c| c == b'\n').count() + 1
+}
