@@ -26,6 +26,13 @@ pub struct Devices {
     pub sim: Option<SimRobot>,
 }
 
+impl Devices {
+    /// The wheel controller's port (for the simulator: its pseudo-terminal).
+    pub fn wheel_name(&self) -> &str {
+        dsloc_hal::WheelController::name(&self.wheel)
+    }
+}
+
 /// What the simulator keeps besides the devices: its world, the ground truth, the firmware.
 #[derive(Debug)]
 pub struct SimRobot {
@@ -63,8 +70,10 @@ fn open_linux(config: &Config) -> Result<Devices, OpenError> {
     let switch: Option<Box<dyn LaserSwitch>> =
         d.laser_ambient.then(|| Box::new(wheel.clone()) as Box<dyn LaserSwitch>);
     let laser = V4l2LaserCamera::new(V4l2Camera::open(&d.laser_camera)?, switch);
-    let stereo =
-        V4l2StereoCamera::new(V4l2Camera::open(&d.stereo_left)?, V4l2Camera::open(&d.stereo_right)?);
+    let stereo = V4l2StereoCamera::new(
+        V4l2Camera::open(&d.stereo_left)?,
+        V4l2Camera::open(&d.stereo_right)?,
+    );
     Ok(Devices { laser: Box::new(laser), stereo: Box::new(stereo), wheel, sim: None })
 }
 
@@ -73,7 +82,8 @@ fn open_sim(config: &Config) -> Result<Devices, OpenError> {
     let world = Arc::new(World::load(&config.world_path())?);
     let truth = GroundTruth::new(s.start_pose.to_pose());
     let controller = SimWheelController::spawn(s.base, truth.clone(), s.controller)?;
-    let serial = SerialConfig { port: controller.path().to_string(), ..config.devices.wheel.clone() };
+    let serial =
+        SerialConfig { port: controller.path().to_string(), ..config.devices.wheel.clone() };
     let wheel = SharedWheel::new(SerialWheelController::open(&serial)?);
     let cal = &config.calibration;
     let laser = SimLaserCamera::new(world.clone(), cal.laser, s.laser.clone(), truth.clone())?;

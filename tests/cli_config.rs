@@ -1,6 +1,8 @@
 //! `dsloc check-config` on good and bad files: exit status and messages that name the file,
 //! the key and the line.
 
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // tests fail by panicking
+
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 

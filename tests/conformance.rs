@@ -2,6 +2,8 @@
 //! the same `devices::open` the daemon uses: the simulator here, the real devices on the robot
 //! with `DSLOC_TEST_CONFIG=/etc/dsloc/dsloc.toml cargo test --test conformance -- --ignored`.
 
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // tests fail by panicking
+
 use dsloc::config::{Backend, Config};
 use dsloc::devices::{self, Devices};
 use dsloc_hal::conformance;
@@ -60,7 +62,8 @@ fn sim_moves_change_the_ground_truth() {
     let truth = d.sim.as_ref().unwrap().truth.clone();
     let before = truth.get();
     use dsloc_hal::WheelController;
-    let odo = d.wheel.execute(dsloc_hal::Move::Translate { mm: 500.0 }, Duration::from_secs(5)).unwrap();
+    let odo =
+        d.wheel.execute(dsloc_hal::Move::Translate { mm: 500.0 }, Duration::from_secs(5)).unwrap();
     let moved = before.between(&truth.get());
     assert!((moved.z_mm - 500.0).abs() < 100.0, "{moved:?}");
     assert!((odo.dz_mm - moved.z_mm).abs() < 60.0, "odometry {odo:?} vs truth {moved:?}");

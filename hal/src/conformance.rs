@@ -19,10 +19,7 @@ pub struct Violation {
 }
 
 fn fail<T>(device: &str, what: impl Into<String>) -> Result<T, Violation> {
-    Err(Violation {
-        device: device.into(),
-        what: what.into(),
-    })
+    Err(Violation { device: device.into(), what: what.into() })
 }
 
 /// Sequence numbers rise by one, stamps never go back.
@@ -32,10 +29,7 @@ fn check_meta(device: &str, prev: Option<FrameMeta>, meta: FrameMeta) -> Result<
             return fail(device, format!("sequence {} followed {}", meta.seq, p.seq));
         }
         if meta.stamp < p.stamp {
-            return fail(
-                device,
-                format!("stamp went back: {:?} after {:?}", meta.stamp, p.stamp),
-            );
+            return fail(device, format!("stamp went back: {:?} after {:?}", meta.stamp, p.stamp));
         }
     }
     Ok(())
@@ -50,13 +44,7 @@ fn check_size(
     if (img.width(), img.height()) != size || img.as_slice().is_empty() {
         return fail(
             device,
-            format!(
-                "{what} is {}x{}, expected {}x{}",
-                img.width(),
-                img.height(),
-                size.0,
-                size.1
-            ),
+            format!("{what} is {}x{}, expected {}x{}", img.width(), img.height(), size.0, size.1),
         );
     }
     Ok(())
@@ -75,9 +63,7 @@ pub fn laser_camera(
     }
     let mut prev = None;
     for i in 0..frames {
-        let f = cam
-            .capture()
-            .or_else(|e| fail(&name, format!("capture {i}: {e}")))?;
+        let f = cam.capture().or_else(|e| fail(&name, format!("capture {i}: {e}")))?;
         check_size(&name, "laser-on frame", &f.laser_on, size)?;
         if let Some(off) = &f.laser_off {
             check_size(&name, "laser-off frame", off, size)?;
@@ -102,9 +88,7 @@ pub fn stereo_camera(
     }
     let mut prev = None;
     for i in 0..frames {
-        let f = cam
-            .capture()
-            .or_else(|e| fail(&name, format!("capture {i}: {e}")))?;
+        let f = cam.capture().or_else(|e| fail(&name, format!("capture {i}: {e}")))?;
         check_size(&name, "left image", &f.left, size)?;
         check_size(&name, "right image", &f.right, size)?;
         check_meta(&name, prev, f.meta)?;
@@ -131,32 +115,21 @@ pub fn wheel_controller(
     let idle = |w: &mut dyn WheelController, when: &str| -> Result<(), Violation> {
         match w.status() {
             Ok(s) if s.state == WheelState::Idle => Ok(()),
-            Ok(s) => fail(
-                &name,
-                format!("status {when} is {:?}, expected Idle", s.state),
-            ),
+            Ok(s) => fail(&name, format!("status {when} is {:?}, expected Idle", s.state)),
             Err(e) => fail(&name, format!("status {when}: {e}")),
         }
     };
     idle(wheel, "before moving")?;
-    wheel
-        .heartbeat()
-        .or_else(|e| fail(&name, format!("heartbeat: {e}")))?;
-    wheel
-        .set_laser(false)
-        .or_else(|e| fail(&name, format!("laser off: {e}")))?;
-    wheel
-        .set_laser(true)
-        .or_else(|e| fail(&name, format!("laser on: {e}")))?;
+    wheel.heartbeat().or_else(|e| fail(&name, format!("heartbeat: {e}")))?;
+    wheel.set_laser(false).or_else(|e| fail(&name, format!("laser off: {e}")))?;
+    wheel.set_laser(true).or_else(|e| fail(&name, format!("laser on: {e}")))?;
 
     let moves = [
         (Move::Translate { mm: translate_mm }, translate_mm),
         (Move::Rotate { rad: rotate_rad }, rotate_rad),
     ];
     for (mv, size) in moves {
-        let odo = wheel
-            .execute(mv, timeout)
-            .or_else(|e| fail(&name, format!("{mv:?}: {e}")))?;
+        let odo = wheel.execute(mv, timeout).or_else(|e| fail(&name, format!("{mv:?}: {e}")))?;
         let (along, across) = match mv {
             Move::Translate { .. } => (odo.dz_mm, odo.dtheta_rad.abs() * 1000.0),
             Move::Rotate { .. } => (odo.dtheta_rad, (odo.dz_mm.abs() + odo.dy_mm.abs()) / 1000.0),
@@ -172,9 +145,7 @@ pub fn wheel_controller(
         }
         idle(wheel, "after a move")?;
     }
-    wheel
-        .stop()
-        .or_else(|e| fail(&name, format!("stop: {e}")))?;
+    wheel.stop().or_else(|e| fail(&name, format!("stop: {e}")))?;
     Ok(())
 }
 
@@ -187,10 +158,7 @@ mod tests {
 
     fn frame(seq: u64, stamp: u64) -> LaserFrame {
         LaserFrame {
-            meta: FrameMeta {
-                seq,
-                stamp: Stamp(stamp),
-            },
+            meta: FrameMeta { seq, stamp: Stamp(stamp) },
             laser_on: GrayImage::filled(8, 6, 0),
             laser_off: None,
         }
@@ -208,10 +176,7 @@ mod tests {
         let v = laser_camera(&mut cam, 2, (8, 6)).unwrap_err();
         assert!(v.what.contains("sequence 0 followed 0"), "{v}");
         let mut cam = ScriptedLaserCamera::new([Ok(frame(0, 0))]);
-        assert!(laser_camera(&mut cam, 1, (640, 480))
-            .unwrap_err()
-            .what
-            .contains("8x6"));
+        assert!(laser_camera(&mut cam, 1, (640, 480)).unwrap_err().what.contains("8x6"));
     }
 
     #[test]
@@ -235,10 +200,7 @@ mod tests {
             WheelReply::Ok,
             WheelReply::Ok,
             WheelReply::Ok,
-            WheelReply::Odometry(Odometry {
-                dz_mm: -300.0,
-                ..Odometry::default()
-            }),
+            WheelReply::Odometry(Odometry { dz_mm: -300.0, ..Odometry::default() }),
         ]);
         let v = wheel_controller(&mut w, 300.0, 0.3, 0.1, Duration::from_secs(1)).unwrap_err();
         assert!(v.what.contains("measured -300"), "{v}");

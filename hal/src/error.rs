@@ -135,19 +135,12 @@ impl CameraError {
     pub fn from_io(device: impl Into<String>, source: std::io::Error) -> Self {
         let device = device.into();
         match ErrorKind::from_io(&source) {
-            ErrorKind::NotFound => CameraError::NotFound {
-                device,
-                reason: source.to_string(),
-            },
+            ErrorKind::NotFound => CameraError::NotFound { device, reason: source.to_string() },
             ErrorKind::PermissionDenied => CameraError::PermissionDenied { device },
-            ErrorKind::Disconnected => CameraError::Disconnected {
-                device,
-                reason: source.to_string(),
-            },
-            ErrorKind::Busy => CameraError::Busy {
-                device,
-                reason: source.to_string(),
-            },
+            ErrorKind::Disconnected => {
+                CameraError::Disconnected { device, reason: source.to_string() }
+            }
+            ErrorKind::Busy => CameraError::Busy { device, reason: source.to_string() },
             _ => CameraError::Io { device, source },
         }
     }
@@ -165,11 +158,7 @@ pub enum WheelError {
     PermissionDenied { port: String },
     /// No reply, or the move did not finish, within the timeout.
     #[error("wheel controller {port}: no {waiting_for} within {timeout_ms} ms")]
-    Timeout {
-        port: String,
-        waiting_for: String,
-        timeout_ms: u64,
-    },
+    Timeout { port: String, waiting_for: String, timeout_ms: u64 },
     /// The port went away or the controller stopped answering; reconnect with backoff.
     #[error("wheel controller {port}: disconnected: {reason}")]
     Disconnected { port: String, reason: String },
@@ -181,11 +170,7 @@ pub enum WheelError {
     Busy { port: String },
     /// The controller refused the command (out of range, stopped by its watchdog, ...).
     #[error("wheel controller {port}: rejected ({code}): {message}")]
-    Rejected {
-        port: String,
-        code: String,
-        message: String,
-    },
+    Rejected { port: String, code: String, message: String },
     /// The port cannot be configured as asked (baud rate, settings).
     #[error("wheel controller {port}: unsupported: {reason}")]
     Unsupported { port: String, reason: String },

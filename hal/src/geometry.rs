@@ -272,7 +272,12 @@ mod tests {
 
     #[test]
     fn level_mount_maps_optical_axis_forward() {
-        let m = Mount { position_mm: [100.0, 50.0, 300.0], yaw_deg: 0.0, pitch_deg: 0.0, roll_deg: 0.0 };
+        let m = Mount {
+            position_mm: [100.0, 50.0, 300.0],
+            yaw_deg: 0.0,
+            pitch_deg: 0.0,
+            roll_deg: 0.0,
+        };
         let t = m.robot_from_camera();
         let ahead = t * Point3::new(0.0, 0.0, 1000.0);
         assert!((ahead - Point3::new(1100.0, 50.0, 300.0)).norm() < 1e-9);

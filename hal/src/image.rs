@@ -89,8 +89,14 @@ impl GrayImage {
 
     /// Write as an 8-bit gray PNG.
     pub fn save_png(&self, path: &Path) -> Result<(), PngError> {
-        ::image::save_buffer(path, &self.data, self.width, self.height, ::image::ExtendedColorType::L8)
-            .map_err(|source| PngError { path: path.display().to_string(), source })
+        ::image::save_buffer(
+            path,
+            &self.data,
+            self.width,
+            self.height,
+            ::image::ExtendedColorType::L8,
+        )
+        .map_err(|source| PngError { path: path.display().to_string(), source })
     }
 
     /// Read a PNG (or any format the `image` crate reads) and convert it to gray.

@@ -22,6 +22,8 @@ pub mod wheel;
 pub use camera::{LaserLineCamera, LaserSwitch, StereoCamera};
 pub use error::{CameraError, ErrorKind, WheelError};
 pub use frame::{FrameMeta, LaserFrame, Stamp, StereoFrame};
-pub use geometry::{Intrinsics, LaserCameraCalibration, LaserPlane, Mount, Pose2, StereoCalibration};
+pub use geometry::{
+    Intrinsics, LaserCameraCalibration, LaserPlane, Mount, Pose2, StereoCalibration,
+};
 pub use image::GrayImage;
 pub use wheel::{Move, Odometry, SharedWheel, WheelController, WheelState, WheelStatus};

@@ -82,10 +82,8 @@ fn video_devices_at(dev_dir: &Path, link_dirs: &[&Path]) -> Vec<VideoDeviceInfo>
     let mut nodes: BTreeMap<u32, PathBuf> = BTreeMap::new();
     for entry in entries.flatten() {
         let name = entry.file_name();
-        let index = name
-            .to_str()
-            .and_then(|n| n.strip_prefix("video"))
-            .and_then(|n| n.parse().ok());
+        let index =
+            name.to_str().and_then(|n| n.strip_prefix("video")).and_then(|n| n.parse().ok());
         if let Some(index) = index {
             nodes.insert(index, entry.path());
         }
@@ -95,11 +93,8 @@ fn video_devices_at(dev_dir: &Path, link_dirs: &[&Path]) -> Vec<VideoDeviceInfo>
         .into_values()
         .map(|path| {
             let target = std::fs::canonicalize(&path).unwrap_or_else(|_| path.clone());
-            let links = links
-                .iter()
-                .filter(|(_, t)| *t == target)
-                .map(|(l, _)| l.clone())
-                .collect();
+            let links =
+                links.iter().filter(|(_, t)| *t == target).map(|(l, _)| l.clone()).collect();
             query(path, links)
         })
         .collect()
@@ -209,16 +204,8 @@ impl fmt::Display for VideoDeviceInfo {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         write!(f, "{}", self.path.display())?;
         if !self.driver.is_empty() || !self.card.is_empty() {
-            let role = if self.capture {
-                "capture"
-            } else {
-                "not a capture node"
-            };
-            write!(
-                f,
-                ": {} '{}' ({}), {role}",
-                self.driver, self.card, self.bus
-            )?;
+            let role = if self.capture { "capture" } else { "not a capture node" };
+            write!(f, ": {} '{}' ({}), {role}", self.driver, self.card, self.bus)?;
         }
         if let Some(e) = &self.error {
             write!(f, ": error: {e}")?;
@@ -237,13 +224,7 @@ impl fmt::Display for SerialPortInfo {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         write!(f, "{}: ", self.name)?;
         match &self.kind {
-            SerialPortKind::Usb {
-                vid,
-                pid,
-                manufacturer,
-                product,
-                serial_number,
-            } => {
+            SerialPortKind::Usb { vid, pid, manufacturer, product, serial_number } => {
                 write!(f, "USB {vid:04x}:{pid:04x}")?;
                 for s in [product, manufacturer].into_iter().flatten() {
                     write!(f, " {s}")?;
@@ -275,18 +256,12 @@ mod tests {
         std::os::unix::fs::symlink(dir.path().join("video2"), links.path().join("usb-cam"))
             .unwrap();
         let found = video_devices_at(dir.path(), &[links.path()]);
-        let names: Vec<_> = found
-            .iter()
-            .map(|d| d.path.file_name().unwrap().to_owned())
-            .collect();
+        let names: Vec<_> = found.iter().map(|d| d.path.file_name().unwrap().to_owned()).collect();
         assert_eq!(names, ["video2", "video10"]);
         assert!(found.iter().all(|d| d.error.is_some() && !d.capture));
         assert_eq!(found[0].links, [links.path().join("usb-cam")]);
         let text = found[0].to_string();
-        assert!(
-            text.contains("video2: error:") && text.contains("usb-cam"),
-            "{text}"
-        );
+        assert!(text.contains("video2: error:") && text.contains("usb-cam"), "{text}");
     }
 
     #[test]

@@ -106,7 +106,10 @@ impl<W> Clone for SharedWheel<W> {
 
 impl<W: WheelController> SharedWheel<W> {
     pub fn new(wheel: W) -> Self {
-        SharedWheel { name: wheel.name().to_string(), inner: std::sync::Arc::new(std::sync::Mutex::new(wheel)) }
+        SharedWheel {
+            name: wheel.name().to_string(),
+            inner: std::sync::Arc::new(std::sync::Mutex::new(wheel)),
+        }
     }
 
     fn lock(&self) -> Result<std::sync::MutexGuard<'_, W>, WheelError> {

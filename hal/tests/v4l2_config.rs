@@ -20,10 +20,7 @@ fn a_full_table_parses() {
     assert_eq!(cfg.path, "/dev/v4l/by-id/usb-Cam-video-index0");
     assert_eq!((cfg.width, cfg.height), (1280, 960));
     assert_eq!(cfg.pixel_format, PixelFormat::Mjpg);
-    assert_eq!(
-        (cfg.capture_timeout_ms, cfg.buffers, cfg.reopen_attempts),
-        (250, 2, 0)
-    );
+    assert_eq!((cfg.capture_timeout_ms, cfg.buffers, cfg.reopen_attempts), (250, 2, 0));
     assert!(cfg.validate("laser.camera").is_empty());
 }
 
@@ -33,10 +30,7 @@ fn missing_keys_take_the_defaults() {
     assert_eq!(cfg, V4l2Config::with_path("/dev/video2"));
     assert_eq!((cfg.width, cfg.height), (640, 480));
     assert_eq!(cfg.pixel_format, PixelFormat::Auto);
-    assert_eq!(
-        (cfg.capture_timeout_ms, cfg.buffers, cfg.reopen_attempts),
-        (1000, 4, 3)
-    );
+    assert_eq!((cfg.capture_timeout_ms, cfg.buffers, cfg.reopen_attempts), (1000, 4, 3));
 }
 
 #[test]
@@ -64,10 +58,7 @@ fn unknown_keys_are_rejected() {
 fn the_defaults_round_trip_through_toml() {
     let text = toml::to_string(&V4l2Config::default()).unwrap();
     assert!(text.contains("pixel_format = \"auto\""), "{text}");
-    assert_eq!(
-        toml::from_str::<V4l2Config>(&text).unwrap(),
-        V4l2Config::default()
-    );
+    assert_eq!(toml::from_str::<V4l2Config>(&text).unwrap(), V4l2Config::default());
 }
 
 #[test]
@@ -94,14 +85,8 @@ fn validation_names_each_bad_key() {
         ]
     );
     assert!(problems.iter().all(|(_, reason)| !reason.is_empty()));
-    let too_slow = V4l2Config {
-        capture_timeout_ms: 60_001,
-        ..V4l2Config::default()
-    };
+    let too_slow = V4l2Config { capture_timeout_ms: 60_001, ..V4l2Config::default() };
     assert_eq!(too_slow.validate("c")[0].0, "c.capture_timeout_ms");
-    let too_big = V4l2Config {
-        width: 100_000,
-        ..V4l2Config::default()
-    };
+    let too_big = V4l2Config { width: 100_000, ..V4l2Config::default() };
     assert_eq!(too_big.validate("c")[0].0, "c.width");
 }

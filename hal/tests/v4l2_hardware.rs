@@ -11,9 +11,7 @@ fn config_from_env() -> V4l2Config {
     });
     let mut config = V4l2Config::with_path(path);
     if let Ok(size) = std::env::var("DSLOC_TEST_V4L2_SIZE") {
-        let (w, h) = size
-            .split_once('x')
-            .expect("DSLOC_TEST_V4L2_SIZE is WIDTHxHEIGHT");
+        let (w, h) = size.split_once('x').expect("DSLOC_TEST_V4L2_SIZE is WIDTHxHEIGHT");
         config.width = w.parse().expect("width");
         config.height = h.parse().expect("height");
     }
@@ -37,13 +35,8 @@ fn captures_five_frames_of_the_configured_size_with_increasing_stamps() {
     eprintln!("{camera:?}");
     let mut last: Option<dsloc_hal::FrameMeta> = None;
     for i in 0..5 {
-        let (meta, image) = camera
-            .capture()
-            .unwrap_or_else(|e| panic!("frame {i}: {e}"));
-        assert_eq!(
-            (image.width(), image.height()),
-            (config.width, config.height)
-        );
+        let (meta, image) = camera.capture().unwrap_or_else(|e| panic!("frame {i}: {e}"));
+        assert_eq!((image.width(), image.height()), (config.width, config.height));
         if let Some(prev) = last {
             assert!(
                 meta.stamp > prev.stamp,
@@ -51,12 +44,7 @@ fn captures_five_frames_of_the_configured_size_with_increasing_stamps() {
                 meta.stamp,
                 prev.stamp
             );
-            assert!(
-                meta.seq > prev.seq,
-                "frame {i}: seq {} after {}",
-                meta.seq,
-                prev.seq
-            );
+            assert!(meta.seq > prev.seq, "frame {i}: seq {} after {}", meta.seq, prev.seq);
         }
         last = Some(meta);
     }

@@ -10,16 +10,9 @@ use dsloc_hal::{CameraError, ErrorKind};
 fn open_err(path: &str) -> CameraError {
     let start = Instant::now();
     let err = V4l2Camera::open(&V4l2Config::with_path(path)).unwrap_err();
-    assert!(
-        start.elapsed() < Duration::from_secs(1),
-        "open of {path} took {:?}",
-        start.elapsed()
-    );
+    assert!(start.elapsed() < Duration::from_secs(1), "open of {path} took {:?}", start.elapsed());
     assert_eq!(err.device(), path);
-    assert!(
-        err.to_string().contains(path),
-        "message does not name {path}: {err}"
-    );
+    assert!(err.to_string().contains(path), "message does not name {path}: {err}");
     err
 }
 
@@ -73,11 +66,7 @@ fn a_symlink_to_dev_null_keeps_the_configured_name() {
 
 #[test]
 fn an_invalid_configuration_is_refused_before_touching_the_device() {
-    let config = V4l2Config {
-        width: 0,
-        buffers: 1,
-        ..V4l2Config::with_path("/dev/null")
-    };
+    let config = V4l2Config { width: 0, buffers: 1, ..V4l2Config::with_path("/dev/null") };
     let err = V4l2Camera::open(&config).unwrap_err();
     assert_eq!(err.kind(), ErrorKind::Unsupported, "{err}");
     let text = err.to_string();

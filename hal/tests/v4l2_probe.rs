@@ -17,8 +17,7 @@ fn video_nodes_in_dev() -> usize {
                 .filter(|e| {
                     let name = e.file_name();
                     let name = name.to_string_lossy();
-                    name.strip_prefix("video")
-                        .is_some_and(|n| n.parse::<u32>().is_ok())
+                    name.strip_prefix("video").is_some_and(|n| n.parse::<u32>().is_ok())
                 })
                 .count()
         })
@@ -30,11 +29,7 @@ fn lists_every_video_node_and_nothing_else() {
     let found = video_devices();
     assert_eq!(found.len(), video_nodes_in_dev(), "{found:?}");
     if found.is_empty() {
-        assert!(
-            report().contains("V4L2 devices:\n  (none)\n"),
-            "{}",
-            report()
-        );
+        assert!(report().contains("V4L2 devices:\n  (none)\n"), "{}", report());
     }
 }
 
@@ -61,14 +56,8 @@ fn a_video_device_reads_well() {
                 fourcc: "YUYV".into(),
                 description: "YUYV 4:2:2".into(),
                 sizes: vec![
-                    FrameSizeInfo::Discrete {
-                        width: 640,
-                        height: 480,
-                    },
-                    FrameSizeInfo::Discrete {
-                        width: 320,
-                        height: 240,
-                    },
+                    FrameSizeInfo::Discrete { width: 640, height: 480 },
+                    FrameSizeInfo::Discrete { width: 320, height: 240 },
                 ],
             },
             FormatInfo {
@@ -103,10 +92,7 @@ fn a_video_device_reads_well() {
         formats: vec![],
         error: Some("Permission denied (os error 13)".into()),
     };
-    assert_eq!(
-        broken.to_string(),
-        "/dev/video3: error: Permission denied (os error 13)"
-    );
+    assert_eq!(broken.to_string(), "/dev/video3: error: Permission denied (os error 13)");
 }
 
 #[test]
@@ -121,13 +107,7 @@ fn a_serial_port_reads_well() {
             serial_number: Some("A123".into()),
         },
     };
-    assert_eq!(
-        usb.to_string(),
-        "/dev/ttyUSB0: USB 0403:6001 FT232R USB UART FTDI (serial A123)"
-    );
-    let uart = SerialPortInfo {
-        name: "/dev/ttyS0".into(),
-        kind: SerialPortKind::Other,
-    };
+    assert_eq!(usb.to_string(), "/dev/ttyUSB0: USB 0403:6001 FT232R USB UART FTDI (serial A123)");
+    let uart = SerialPortInfo { name: "/dev/ttyS0".into(), kind: SerialPortKind::Other };
     assert_eq!(uart.to_string(), "/dev/ttyS0: other");
 }

@@ -56,7 +56,14 @@ pub(super) fn run(args: &RenderArgs) -> anyhow::Result<()> {
     for (name, img) in &written {
         img.save_png(&args.out.join(name))?;
     }
-    let top = topview::render_top_view(&world, &args.pose, &cal.laser, &sim.laser, &cal.stereo, args.scale);
+    let top = topview::render_top_view(
+        &world,
+        &args.pose,
+        &cal.laser,
+        &sim.laser,
+        &cal.stereo,
+        args.scale,
+    );
     let top_path = args.out.join("top.png");
     top.save(&top_path).with_context(|| format!("cannot write {}", top_path.display()))?;
 

@@ -70,7 +70,7 @@ fn an_unknown_key_is_named_with_its_line() {
     let text = shipped_text().replacen("[devices]", "[devices]\nbackend_typo = 1", 1);
     let e = parse(&text).unwrap_err();
     let ConfigError::Parse { key, line, message, .. } = &e else { panic!("{e}") };
-    assert_eq!(key, "devices", "{e}");
+    assert_eq!(key, "devices.backend_typo", "{e}");
     assert!(message.contains("backend_typo"), "{e}");
     let expected = text.lines().position(|l| l.starts_with("backend_typo")).unwrap() + 1;
     assert_eq!(*line, Some(expected), "{e}");
@@ -125,11 +125,17 @@ fn a_missing_file_is_named() {
 #[test]
 fn the_world_is_resolved_against_the_config_folder_and_checked() {
     let c = Config::load(&shipped_path()).unwrap();
-    assert_eq!(c.world_path(), Path::new(env!("CARGO_MANIFEST_DIR")).join("config/worlds/lab.toml"));
+    assert_eq!(
+        c.world_path(),
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("config/worlds/lab.toml")
+    );
     let text = shipped_text().replacen("worlds/lab.toml", "worlds/nowhere.toml", 1);
     let e = parse(&text).unwrap_err();
     let ConfigError::Invalid { problems, .. } = &e else { panic!("{e}") };
-    assert!(problems.iter().any(|p| p.key == "sim.world" && p.reason.contains("nowhere.toml")), "{e}");
+    assert!(
+        problems.iter().any(|p| p.key == "sim.world" && p.reason.contains("nowhere.toml")),
+        "{e}"
+    );
 }
 
 #[test]

@@ -81,8 +81,7 @@ fn intrinsics(p: &mut Problems, key: &str, k: &Intrinsics) {
     if k.fx <= 0.0 || k.fy <= 0.0 {
         p.add(format!("{key}.fx"), "focal lengths must be positive");
     }
-    if !(0.0..=f64::from(k.width)).contains(&k.cx) || !(0.0..=f64::from(k.height)).contains(&k.cy)
-    {
+    if !(0.0..=f64::from(k.width)).contains(&k.cx) || !(0.0..=f64::from(k.height)).contains(&k.cy) {
         p.add(format!("{key}.cx"), "principal point must lie inside the image");
     }
 }
@@ -91,7 +90,10 @@ fn mount(p: &mut Problems, key: &str, m: &Mount) {
     p.finite(&format!("{key}.position_mm"), &m.position_mm);
     p.finite(key, &[m.yaw_deg, m.pitch_deg, m.roll_deg]);
     if m.pitch_deg.abs() >= 90.0 || m.roll_deg.abs() > 180.0 || m.yaw_deg.abs() > 180.0 {
-        p.add(format!("{key}.pitch_deg"), "angles out of range (|pitch| < 90, |yaw|, |roll| ≤ 180)");
+        p.add(
+            format!("{key}.pitch_deg"),
+            "angles out of range (|pitch| < 90, |yaw|, |roll| ≤ 180)",
+        );
     }
 }
 
@@ -99,8 +101,7 @@ fn laser(p: &mut Problems, key: &str, l: &LaserCameraCalibration) {
     intrinsics(p, &format!("{key}.intrinsics"), &l.intrinsics);
     mount(p, &format!("{key}.mount"), &l.mount);
     let plane = format!("{key}.laser_plane");
-    if !p.finite(&plane, &l.laser_plane.normal) || !p.finite(&plane, &[l.laser_plane.distance_mm])
-    {
+    if !p.finite(&plane, &l.laser_plane.normal) || !p.finite(&plane, &[l.laser_plane.distance_mm]) {
         return;
     }
     match l.laser_plane.normalized() {

@@ -31,11 +31,7 @@ impl PixelFormat {
     /// The formats to try, in order of preference.
     pub fn candidates(self) -> &'static [CaptureFormat] {
         match self {
-            PixelFormat::Auto => &[
-                CaptureFormat::Grey,
-                CaptureFormat::Yuyv,
-                CaptureFormat::Mjpg,
-            ],
+            PixelFormat::Auto => &[CaptureFormat::Grey, CaptureFormat::Yuyv, CaptureFormat::Mjpg],
             PixelFormat::Grey => &[CaptureFormat::Grey],
             PixelFormat::Yuyv => &[CaptureFormat::Yuyv],
             PixelFormat::Mjpg => &[CaptureFormat::Mjpg],
@@ -81,10 +77,7 @@ impl Default for V4l2Config {
 impl V4l2Config {
     /// A default configuration for the device at `path`.
     pub fn with_path(path: impl Into<String>) -> Self {
-        V4l2Config {
-            path: path.into(),
-            ..V4l2Config::default()
-        }
+        V4l2Config { path: path.into(), ..V4l2Config::default() }
     }
 
     /// Every problem with this configuration, as (key path, reason); empty when it is usable.
@@ -99,10 +92,7 @@ impl V4l2Config {
         };
         let mut problems = Vec::new();
         if self.path.trim().is_empty() {
-            problems.push((
-                key("path"),
-                "must name a device node, e.g. /dev/video0".into(),
-            ));
+            problems.push((key("path"), "must name a device node, e.g. /dev/video0".into()));
         }
         for (name, value) in [("width", self.width), ("height", self.height)] {
             if value == 0 || value > MAX_DIMENSION {
@@ -115,25 +105,16 @@ impl V4l2Config {
         if self.capture_timeout_ms == 0 || self.capture_timeout_ms > MAX_CAPTURE_TIMEOUT_MS {
             problems.push((
                 key("capture_timeout_ms"),
-                format!(
-                    "{} is outside 1..={MAX_CAPTURE_TIMEOUT_MS}",
-                    self.capture_timeout_ms
-                ),
+                format!("{} is outside 1..={MAX_CAPTURE_TIMEOUT_MS}", self.capture_timeout_ms),
             ));
         }
         if !(2..=32).contains(&self.buffers) {
-            problems.push((
-                key("buffers"),
-                format!("{} is outside 2..=32", self.buffers),
-            ));
+            problems.push((key("buffers"), format!("{} is outside 2..=32", self.buffers)));
         }
         if self.reopen_attempts > MAX_REOPEN_ATTEMPTS {
             problems.push((
                 key("reopen_attempts"),
-                format!(
-                    "{} is outside 0..={MAX_REOPEN_ATTEMPTS}",
-                    self.reopen_attempts
-                ),
+                format!("{} is outside 0..={MAX_REOPEN_ATTEMPTS}", self.reopen_attempts),
             ));
         }
         problems
@@ -161,11 +142,7 @@ mod tests {
             buffers: 1,
             reopen_attempts: 99,
         };
-        let keys: Vec<String> = cfg
-            .validate("laser.camera")
-            .into_iter()
-            .map(|(k, _)| k)
-            .collect();
+        let keys: Vec<String> = cfg.validate("laser.camera").into_iter().map(|(k, _)| k).collect();
         assert_eq!(
             keys,
             [
@@ -180,25 +157,15 @@ mod tests {
 
     #[test]
     fn empty_prefix_gives_bare_keys() {
-        let cfg = V4l2Config {
-            buffers: 33,
-            ..V4l2Config::default()
-        };
-        assert_eq!(
-            cfg.validate(""),
-            [("buffers".to_string(), "33 is outside 2..=32".to_string())]
-        );
+        let cfg = V4l2Config { buffers: 33, ..V4l2Config::default() };
+        assert_eq!(cfg.validate(""), [("buffers".to_string(), "33 is outside 2..=32".to_string())]);
     }
 
     #[test]
     fn auto_prefers_grey_then_yuyv_then_mjpg() {
         assert_eq!(
             PixelFormat::Auto.candidates(),
-            [
-                CaptureFormat::Grey,
-                CaptureFormat::Yuyv,
-                CaptureFormat::Mjpg
-            ]
+            [CaptureFormat::Grey, CaptureFormat::Yuyv, CaptureFormat::Mjpg]
         );
     }
 }

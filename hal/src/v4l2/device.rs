@@ -122,11 +122,7 @@ impl V4l2Camera {
             std::thread::sleep(
                 Duration::from_millis(100 * u64::from(attempt)).min(Duration::from_secs(1)),
             );
-            match self
-                .reopen()
-                .map_err(Failure::Other)
-                .and_then(|()| self.capture_once())
-            {
+            match self.reopen().map_err(Failure::Other).and_then(|()| self.capture_once()) {
                 Ok(frame) => {
                     tracing::info!(device = %self.config.path, attempt, "camera reopened");
                     return Ok(frame);
@@ -139,10 +135,7 @@ impl V4l2Camera {
         self.session = None;
         Err(CameraError::Disconnected {
             device: self.config.path.clone(),
-            reason: format!(
-                "{reason} (after {} reopen attempts)",
-                self.config.reopen_attempts
-            ),
+            reason: format!("{reason} (after {} reopen attempts)", self.config.reopen_attempts),
         })
     }
 
@@ -159,10 +152,9 @@ impl V4l2Camera {
 
     fn failure_error(&self, failure: Failure) -> CameraError {
         match failure {
-            Failure::Gone(reason) => CameraError::Disconnected {
-                device: self.config.path.clone(),
-                reason,
-            },
+            Failure::Gone(reason) => {
+                CameraError::Disconnected { device: self.config.path.clone(), reason }
+            }
             Failure::Other(e) => e,
         }
     }
@@ -176,10 +168,7 @@ impl V4l2Camera {
         if session.stream.is_none() {
             let stream = start_stream(&session.device, &self.config)
                 .map_err(|e| classify(&self.config, e))?;
-            session.stream = Some(Streaming {
-                stream,
-                started: false,
-            });
+            session.stream = Some(Streaming { stream, started: false });
             self.seq_base = self.next_seq;
         }
         let Some(streaming) = session.stream.as_mut() else {
@@ -216,17 +205,7 @@ fn connect(config: &V4l2Config) -> Result<(PathBuf, Session, Negotiated), Camera
     let device = open_capture(name, &node)?;
     let negotiated = negotiate(name, &device, config)?;
     let stream = start_stream(&device, config).map_err(|e| CameraError::from_io(name, e))?;
-    Ok((
-        node,
-        Session {
-            device,
-            stream: Some(Streaming {
-                stream,
-                started: false,
-            }),
-        },
-        negotiated,
-    ))
+    Ok((node, Session { device, stream: Some(Streaming { stream, started: false }) }, negotiated))
 }
 
 #[cfg(test)]

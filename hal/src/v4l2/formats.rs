@@ -54,17 +54,14 @@ pub(crate) fn formats_of(dev: &Device) -> io::Result<Vec<FormatInfo>> {
     let mut formats = Vec::new();
     for desc in guarded("VIDIOC_ENUM_FMT", || dev.enum_formats())? {
         // Drivers without VIDIOC_ENUM_FRAMESIZES answer EINVAL/ENOTTY: no sizes listed.
-        let sizes = guarded("VIDIOC_ENUM_FRAMESIZES", || {
-            dev.enum_framesizes(desc.fourcc)
-        })
-        .unwrap_or_default();
+        let sizes = guarded("VIDIOC_ENUM_FRAMESIZES", || dev.enum_framesizes(desc.fourcc))
+            .unwrap_or_default();
         let sizes = sizes
             .into_iter()
             .map(|s| match s.size {
-                FrameSizeEnum::Discrete(d) => FrameSizeInfo::Discrete {
-                    width: d.width,
-                    height: d.height,
-                },
+                FrameSizeEnum::Discrete(d) => {
+                    FrameSizeInfo::Discrete { width: d.width, height: d.height }
+                }
                 FrameSizeEnum::Stepwise(s) => FrameSizeInfo::Stepwise {
                     min_width: s.min_width,
                     max_width: s.max_width,

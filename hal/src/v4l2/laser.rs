@@ -43,12 +43,7 @@ impl V4l2LaserCamera<V4l2Camera> {
 impl<C: FrameSource> V4l2LaserCamera<C> {
     /// The laser camera on any frame source.
     pub fn with_source(camera: C, switch: Option<Box<dyn LaserSwitch>>) -> Self {
-        V4l2LaserCamera {
-            camera,
-            switch,
-            settle_frames: DEFAULT_SETTLE_FRAMES,
-            laser_on: None,
-        }
+        V4l2LaserCamera { camera, switch, settle_frames: DEFAULT_SETTLE_FRAMES, laser_on: None }
     }
 
     /// Drop `n` frames after each switch of the laser instead of [`DEFAULT_SETTLE_FRAMES`].
@@ -123,11 +118,7 @@ impl<C: FrameSource> LaserLineCamera for V4l2LaserCamera<C> {
         }
         let (meta, laser_on) = self.camera.capture()?;
         let laser_off = self.capture_off();
-        Ok(LaserFrame {
-            meta,
-            laser_on,
-            laser_off,
-        })
+        Ok(LaserFrame { meta, laser_on, laser_off })
     }
 }
 
@@ -149,11 +140,7 @@ mod tests {
 
     impl LaserSwitch for Switch {
         fn set_laser(&mut self, on: bool) -> Result<(), WheelError> {
-            let fail = if self.fail.is_empty() {
-                false
-            } else {
-                self.fail.remove(0)
-            };
+            let fail = if self.fail.is_empty() { false } else { self.fail.remove(0) };
             self.log.lock().unwrap().push(format!(
                 "laser {}{}",
                 if on { "on" } else { "off" },
@@ -172,19 +159,10 @@ mod tests {
 
     fn rig(frames: &[u8], fail: Vec<bool>) -> (V4l2LaserCamera<Scripted>, Log) {
         let log: Log = Arc::default();
-        let cam = frames
-            .iter()
-            .fold(Scripted::new("/dev/video0", log.clone()), |c, &v| {
-                c.push(v, 3)
-            });
-        let switch = Switch {
-            log: log.clone(),
-            fail,
-        };
-        (
-            V4l2LaserCamera::with_source(cam, Some(Box::new(switch))),
-            log,
-        )
+        let cam =
+            frames.iter().fold(Scripted::new("/dev/video0", log.clone()), |c, &v| c.push(v, 3));
+        let switch = Switch { log: log.clone(), fail };
+        (V4l2LaserCamera::with_source(cam, Some(Box::new(switch))), log)
     }
 
     fn take(log: &Log) -> Vec<String> {
@@ -211,10 +189,7 @@ mod tests {
         assert_eq!(frame.laser_on.get(0, 0), Some(200));
         assert_eq!(frame.laser_off.as_ref().and_then(|i| i.get(0, 0)), Some(10));
         let c = "capture /dev/video0";
-        assert_eq!(
-            take(&log),
-            ["laser on", c, c, "laser off", c, c, "laser on"]
-        );
+        assert_eq!(take(&log), ["laser on", c, c, "laser off", c, c, "laser on"]);
         // Second capture: the laser is known to be on, no settling before the on frame.
         let frame = laser.capture().unwrap();
         assert_eq!(frame.laser_on.get(0, 0), Some(201));
@@ -229,10 +204,7 @@ mod tests {
         let frame = laser.capture().unwrap();
         assert_eq!(frame.laser_on.get(0, 0), Some(200));
         assert!(frame.laser_off.is_none());
-        assert_eq!(
-            take(&log),
-            ["laser on", "capture /dev/video0", "laser off failed"]
-        );
+        assert_eq!(take(&log), ["laser on", "capture /dev/video0", "laser off failed"]);
     }
 
     #[test]
@@ -240,14 +212,8 @@ mod tests {
         let log: Log = Arc::default();
         let cam = Scripted::new("/dev/video0", log.clone())
             .push(200, 3)
-            .push_err(CameraError::BadFrame {
-                device: "/dev/video0".into(),
-                reason: "x".into(),
-            });
-        let switch = Switch {
-            log: log.clone(),
-            fail: vec![],
-        };
+            .push_err(CameraError::BadFrame { device: "/dev/video0".into(), reason: "x".into() });
+        let switch = Switch { log: log.clone(), fail: vec![] };
         let mut laser =
             V4l2LaserCamera::with_source(cam, Some(Box::new(switch))).with_settle_frames(0);
         let frame = laser.capture().unwrap();
@@ -261,10 +227,7 @@ mod tests {
         let err = laser.capture().unwrap_err();
         assert_eq!(err.device(), "/dev/video0");
         assert_eq!(err.kind(), ErrorKind::Other);
-        assert!(
-            err.to_string().contains("cannot switch the laser on"),
-            "{err}"
-        );
+        assert!(err.to_string().contains("cannot switch the laser on"), "{err}");
     }
 
     #[test]
@@ -272,10 +235,7 @@ mod tests {
         let (laser, log) = rig(&[200, 10, 201, 11], vec![false, false, true]);
         let mut laser = laser.with_settle_frames(0);
         let frame = laser.capture().unwrap();
-        assert!(
-            frame.laser_off.is_some(),
-            "the off frame was taken before the failure"
-        );
+        assert!(frame.laser_off.is_some(), "the off frame was taken before the failure");
         take(&log);
         laser.capture().unwrap();
         assert_eq!(take(&log)[0], "laser on");

@@ -56,10 +56,7 @@ fn default_dht_segment() -> &'static [u8] {
             (0x10, &AC_LUMA_BITS, &AC_LUMA_VALUES),
             (0x11, &AC_CHROMA_BITS, &AC_CHROMA_VALUES),
         ];
-        let len: usize = 2 + tables
-            .iter()
-            .map(|(_, b, v)| 1 + b.len() + v.len())
-            .sum::<usize>();
+        let len: usize = 2 + tables.iter().map(|(_, b, v)| 1 + b.len() + v.len()).sum::<usize>();
         let mut seg = vec![0xff, 0xc4, (len >> 8) as u8, len as u8];
         for (class_id, bits, values) in tables {
             seg.push(class_id);
@@ -124,10 +121,7 @@ pub fn mjpg_to_gray(
 ) -> Result<GrayImage, CameraError> {
     let (width, height) = (layout.width, layout.height);
     if width == 0 || height == 0 {
-        return Err(bad_frame(
-            device,
-            format!("MJPG frame of zero size {width}x{height}"),
-        ));
+        return Err(bad_frame(device, format!("MJPG frame of zero size {width}x{height}")));
     }
     if !data.starts_with(&[0xff, 0xd8]) {
         return Err(bad_frame(

@@ -5,22 +5,15 @@ use image::ExtendedColorType;
 use proptest::prelude::*;
 
 fn layout(width: u32, height: u32) -> FrameLayout {
-    FrameLayout {
-        width,
-        height,
-        stride: 0,
-    }
+    FrameLayout { width, height, stride: 0 }
 }
 
 fn encode(width: u32, height: u32, color: ExtendedColorType) -> Vec<u8> {
     let channels = if color == ExtendedColorType::L8 { 1 } else { 3 };
-    let pixels: Vec<u8> = (0..width * height * channels)
-        .map(|i| ((i % 251) as u8).wrapping_mul(7))
-        .collect();
+    let pixels: Vec<u8> =
+        (0..width * height * channels).map(|i| ((i % 251) as u8).wrapping_mul(7)).collect();
     let mut out = Vec::new();
-    JpegEncoder::new_with_quality(&mut out, 90)
-        .encode(&pixels, width, height, color)
-        .unwrap();
+    JpegEncoder::new_with_quality(&mut out, 90).encode(&pixels, width, height, color).unwrap();
     out
 }
 
@@ -61,18 +54,9 @@ fn frames_without_huffman_tables_decode_like_the_original() {
     for color in [ExtendedColorType::L8, ExtendedColorType::Rgb8] {
         let full = encode(40, 24, color);
         let stripped = strip_dht(&full);
-        assert!(
-            stripped.len() < full.len(),
-            "the encoder wrote a DHT segment"
-        );
-        assert!(matches!(
-            with_default_huffman_tables(&full),
-            Cow::Borrowed(_)
-        ));
-        assert!(matches!(
-            with_default_huffman_tables(&stripped),
-            Cow::Owned(_)
-        ));
+        assert!(stripped.len() < full.len(), "the encoder wrote a DHT segment");
+        assert!(matches!(with_default_huffman_tables(&full), Cow::Borrowed(_)));
+        assert!(matches!(with_default_huffman_tables(&stripped), Cow::Owned(_)));
         let want = mjpg_to_gray("cam", layout(40, 24), &full).unwrap();
         let got = mjpg_to_gray("cam", layout(40, 24), &stripped).unwrap();
         assert_eq!(got, want);
@@ -107,10 +91,7 @@ fn marker_walk_stops_on_malformed_headers() {
     assert_eq!(sos_without_dht(&[0xff, 0xd8, 0xff, 0xe0, 0x00, 0x01]), None);
     assert_eq!(sos_without_dht(&[0xff, 0xd8, 0x12]), None);
     assert_eq!(sos_without_dht(&[0xff, 0xd8, 0xff, 0xff, 0xda]), Some(2));
-    assert_eq!(
-        sos_without_dht(&[0xff, 0xd8, 0xff, 0xc4, 0x00, 0x02, 0xff, 0xda]),
-        None
-    );
+    assert_eq!(sos_without_dht(&[0xff, 0xd8, 0xff, 0xc4, 0x00, 0x02, 0xff, 0xda]), None);
 }
 
 proptest! {

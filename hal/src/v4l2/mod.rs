@@ -73,17 +73,11 @@ pub(crate) mod testing {
 
     impl Scripted {
         pub fn new(name: &str, log: Arc<Mutex<Vec<String>>>) -> Self {
-            Scripted {
-                name: name.into(),
-                frames: VecDeque::new(),
-                log,
-                seq: 0,
-            }
+            Scripted { name: name.into(), frames: VecDeque::new(), log, seq: 0 }
         }
 
         pub fn push(mut self, value: u8, width: u32) -> Self {
-            self.frames
-                .push_back(Ok(GrayImage::filled(width, 2, value)));
+            self.frames.push_back(Ok(GrayImage::filled(width, 2, value)));
             self
         }
 
@@ -99,21 +93,12 @@ pub(crate) mod testing {
         }
 
         fn capture(&mut self) -> Result<(FrameMeta, GrayImage), CameraError> {
-            self.log
-                .lock()
-                .unwrap()
-                .push(format!("capture {}", self.name));
+            self.log.lock().unwrap().push(format!("capture {}", self.name));
             self.seq += 1;
-            let meta = FrameMeta {
-                seq: self.seq,
-                stamp: Stamp(self.seq * 1000),
-            };
+            let meta = FrameMeta { seq: self.seq, stamp: Stamp(self.seq * 1000) };
             match self.frames.pop_front() {
                 Some(frame) => frame.map(|img| (meta, img)),
-                None => Err(CameraError::Timeout {
-                    device: self.name.clone(),
-                    timeout_ms: 1,
-                }),
+                None => Err(CameraError::Timeout { device: self.name.clone(), timeout_ms: 1 }),
             }
         }
     }

@@ -44,10 +44,7 @@ pub(super) fn open_capture(name: &str, node: &Path) -> Result<Device, CameraErro
         guarded("VIDIOC_QUERYCAP", || device.query_caps()).map_err(|e| match e.raw_os_error() {
             Some(ENOTTY) | Some(EINVAL) => CameraError::NotFound {
                 device: name.to_string(),
-                reason: format!(
-                    "{} is not a V4L2 device (VIDIOC_QUERYCAP: {e})",
-                    node.display()
-                ),
+                reason: format!("{} is not a V4L2 device (VIDIOC_QUERYCAP: {e})", node.display()),
             },
             _ => CameraError::from_io(name, e),
         })?;
@@ -103,15 +100,8 @@ pub(super) fn negotiate(
                 if got.fourcc.repr == format.fourcc()
                     && (got.width, got.height) == (width, height) =>
             {
-                let layout = FrameLayout {
-                    width,
-                    height,
-                    stride: got.stride,
-                };
-                return Ok(Negotiated {
-                    format: *format,
-                    layout,
-                });
+                let layout = FrameLayout { width, height, stride: got.stride };
+                return Ok(Negotiated { format: *format, layout });
             }
             Ok(got) => tried.push(format!(
                 "{format} gave {}x{} {}",
@@ -130,19 +120,13 @@ pub(super) fn negotiate(
     }
     let asked: Vec<String> = wanted.iter().map(|f| f.to_string()).collect();
     let offers = match formats_of(device) {
-        Ok(formats) if !formats.is_empty() => formats
-            .iter()
-            .map(|f| f.to_string())
-            .collect::<Vec<_>>()
-            .join("; "),
+        Ok(formats) if !formats.is_empty() => {
+            formats.iter().map(|f| f.to_string()).collect::<Vec<_>>().join("; ")
+        }
         Ok(_) => "no formats listed".to_string(),
         Err(e) => format!("formats unreadable: {e}"),
     };
-    let tried = if tried.is_empty() {
-        String::new()
-    } else {
-        format!(" ({})", tried.join(", "))
-    };
+    let tried = if tried.is_empty() { String::new() } else { format!(" ({})", tried.join(", ")) };
     Err(CameraError::Unsupported {
         device: name.to_string(),
         reason: format!(

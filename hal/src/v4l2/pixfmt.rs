@@ -32,13 +32,9 @@ impl CaptureFormat {
 
     /// The format with this fourcc code, if the driver can convert it.
     pub fn from_fourcc(code: [u8; 4]) -> Option<Self> {
-        [
-            CaptureFormat::Grey,
-            CaptureFormat::Yuyv,
-            CaptureFormat::Mjpg,
-        ]
-        .into_iter()
-        .find(|f| f.fourcc() == code)
+        [CaptureFormat::Grey, CaptureFormat::Yuyv, CaptureFormat::Mjpg]
+            .into_iter()
+            .find(|f| f.fourcc() == code)
     }
 }
 
@@ -50,15 +46,7 @@ impl fmt::Display for CaptureFormat {
 
 /// A fourcc code for messages; unprintable bytes as `?`.
 pub fn fourcc_str(code: [u8; 4]) -> String {
-    code.iter()
-        .map(|&b| {
-            if b.is_ascii_graphic() || b == b' ' {
-                b as char
-            } else {
-                '?'
-            }
-        })
-        .collect()
+    code.iter().map(|&b| if b.is_ascii_graphic() || b == b' ' { b as char } else { '?' }).collect()
 }
 
 /// Size and row pitch of the frames, as the driver negotiated them.
@@ -105,10 +93,7 @@ pub fn yuyv_to_gray(
 }
 
 pub(crate) fn bad_frame(device: &str, reason: impl Into<String>) -> CameraError {
-    CameraError::BadFrame {
-        device: device.to_string(),
-        reason: reason.into(),
-    }
+    CameraError::BadFrame { device: device.to_string(), reason: reason.into() }
 }
 
 /// Take the first byte of each `bytes_per_pixel` group in every row.
@@ -119,31 +104,13 @@ fn strided(
     data: &[u8],
     bytes_per_pixel: usize,
 ) -> Result<GrayImage, CameraError> {
-    let FrameLayout {
-        width,
-        height,
-        stride,
-    } = layout;
+    let FrameLayout { width, height, stride } = layout;
     if width == 0 || height == 0 {
-        return Err(bad_frame(
-            device,
-            format!("{name} frame of zero size {width}x{height}"),
-        ));
+        return Err(bad_frame(device, format!("{name} frame of zero size {width}x{height}")));
     }
-    let too_large = || {
-        bad_frame(
-            device,
-            format!("{name} frame size {width}x{height} overflows"),
-        )
-    };
-    let row_bytes = (width as usize)
-        .checked_mul(bytes_per_pixel)
-        .ok_or_else(too_large)?;
-    let stride = if stride == 0 {
-        row_bytes
-    } else {
-        stride as usize
-    };
+    let too_large = || bad_frame(device, format!("{name} frame size {width}x{height} overflows"));
+    let row_bytes = (width as usize).checked_mul(bytes_per_pixel).ok_or_else(too_large)?;
+    let stride = if stride == 0 { row_bytes } else { stride as usize };
     if stride < row_bytes {
         return Err(bad_frame(
             device,
@@ -182,11 +149,7 @@ mod tests {
     use proptest::prelude::*;
 
     fn layout(width: u32, height: u32, stride: u32) -> FrameLayout {
-        FrameLayout {
-            width,
-            height,
-            stride,
-        }
+        FrameLayout { width, height, stride }
     }
 
     #[test]
@@ -242,11 +205,7 @@ mod tests {
 
     #[test]
     fn fourcc_round_trips() {
-        for f in [
-            CaptureFormat::Grey,
-            CaptureFormat::Yuyv,
-            CaptureFormat::Mjpg,
-        ] {
+        for f in [CaptureFormat::Grey, CaptureFormat::Yuyv, CaptureFormat::Mjpg] {
             assert_eq!(CaptureFormat::from_fourcc(f.fourcc()), Some(f));
         }
         assert_eq!(CaptureFormat::from_fourcc(*b"RGB3"), None);

@@ -35,12 +35,7 @@ impl<C: FrameSource> V4l2StereoCamera<C> {
     /// The stereo pair of any two frame sources.
     pub fn with_sources(left: C, right: C) -> Self {
         let name = format!("left={},right={}", left.name(), right.name());
-        V4l2StereoCamera {
-            left,
-            right,
-            name,
-            next_seq: 0,
-        }
+        V4l2StereoCamera { left, right, name, next_seq: 0 }
     }
 
     /// The left camera.
@@ -89,17 +84,9 @@ impl<C: FrameSource> StereoCamera for V4l2StereoCamera<C> {
                 ),
             });
         }
-        let meta = FrameMeta {
-            seq: self.next_seq,
-            stamp: left_meta.stamp,
-        };
+        let meta = FrameMeta { seq: self.next_seq, stamp: left_meta.stamp };
         self.next_seq += 1;
-        Ok(StereoFrame {
-            meta,
-            right_stamp: right_meta.stamp,
-            left,
-            right,
-        })
+        Ok(StereoFrame { meta, right_stamp: right_meta.stamp, left, right })
     }
 }
 
@@ -119,28 +106,15 @@ mod tests {
     #[test]
     fn pairs_are_numbered_and_stamped() {
         let log = Arc::new(Mutex::new(Vec::new()));
-        let mut left = Scripted::new("/dev/video2", log.clone())
-            .push(1, 4)
-            .push(2, 4);
+        let mut left = Scripted::new("/dev/video2", log.clone()).push(1, 4).push(2, 4);
         left.seq = 10;
-        let right = Scripted::new("/dev/video4", log.clone())
-            .push(5, 4)
-            .push(6, 4);
+        let right = Scripted::new("/dev/video4", log.clone()).push(5, 4).push(6, 4);
         let mut cam = pair(left, right);
         assert_eq!(cam.name(), "left=/dev/video2,right=/dev/video4");
         let first = cam.capture().unwrap();
-        assert_eq!(
-            first.meta,
-            FrameMeta {
-                seq: 0,
-                stamp: Stamp(11_000)
-            }
-        );
+        assert_eq!(first.meta, FrameMeta { seq: 0, stamp: Stamp(11_000) });
         assert_eq!(first.right_stamp, Stamp(1000));
-        assert_eq!(
-            (first.left.get(0, 0), first.right.get(0, 0)),
-            (Some(1), Some(5))
-        );
+        assert_eq!((first.left.get(0, 0), first.right.get(0, 0)), (Some(1), Some(5)));
         let second = cam.capture().unwrap();
         assert_eq!(second.meta.seq, 1);
         assert_eq!(log.lock().unwrap().len(), 4);
@@ -154,18 +128,13 @@ mod tests {
         let err = pair(left, right).capture().unwrap_err();
         assert_eq!(err.kind(), ErrorKind::BadData);
         assert!(err.device().contains("/dev/video2") && err.device().contains("/dev/video4"));
-        assert!(
-            err.to_string().contains("4x2") && err.to_string().contains("6x2"),
-            "{err}"
-        );
+        assert!(err.to_string().contains("4x2") && err.to_string().contains("6x2"), "{err}");
     }
 
     #[test]
     fn an_error_of_either_side_is_returned_and_does_not_count_a_pair() {
         let log = Arc::new(Mutex::new(Vec::new()));
-        let left = Scripted::new("/dev/video2", log.clone())
-            .push(1, 4)
-            .push(1, 4);
+        let left = Scripted::new("/dev/video2", log.clone()).push(1, 4).push(1, 4);
         let right = Scripted::new("/dev/video4", log)
             .push_err(CameraError::Disconnected {
                 device: "/dev/video4".into(),
@@ -174,10 +143,7 @@ mod tests {
             .push(1, 4);
         let mut cam = pair(left, right);
         let err = cam.capture().unwrap_err();
-        assert_eq!(
-            (err.kind(), err.device()),
-            (ErrorKind::Disconnected, "/dev/video4")
-        );
+        assert_eq!((err.kind(), err.device()), (ErrorKind::Disconnected, "/dev/video4"));
         assert_eq!(cam.capture().unwrap().meta.seq, 0);
     }
 }

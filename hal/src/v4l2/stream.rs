@@ -133,19 +133,10 @@ mod tests {
         let timeout = io::Error::new(io::ErrorKind::TimedOut, "VIDIOC_DQBUF");
         assert!(matches!(
             classify(&cfg, timeout),
-            Failure::Other(CameraError::Timeout {
-                timeout_ms: 1000,
-                ..
-            })
+            Failure::Other(CameraError::Timeout { timeout_ms: 1000, .. })
         ));
-        assert!(matches!(
-            classify(&cfg, io::Error::from_raw_os_error(19)),
-            Failure::Gone(_)
-        ));
-        assert!(matches!(
-            classify(&cfg, io::Error::from_raw_os_error(5)),
-            Failure::Gone(_)
-        ));
+        assert!(matches!(classify(&cfg, io::Error::from_raw_os_error(19)), Failure::Gone(_)));
+        assert!(matches!(classify(&cfg, io::Error::from_raw_os_error(5)), Failure::Gone(_)));
         let busy = classify(&cfg, io::Error::from_raw_os_error(16));
         assert!(
             matches!(busy, Failure::Other(CameraError::Busy { ref device, .. }) if device == "/dev/video9")
