@@ -14,6 +14,7 @@ pub mod geometry;
 pub mod image;
 pub mod mock;
 pub mod probe;
+pub mod problems;
 pub mod serial;
 pub mod sim;
 pub mod v4l2;

@@ -2,33 +2,11 @@
 //! the key; nothing stops at the first.
 
 use super::{Backend, Config, Problem};
+use dsloc_hal::problems::Problems;
 use dsloc_hal::{Intrinsics, LaserCameraCalibration, Mount, StereoCalibration};
 
-#[derive(Default)]
-struct Problems(Vec<Problem>);
-
-impl Problems {
-    fn add(&mut self, key: impl Into<String>, reason: impl Into<String>) {
-        self.0.push(Problem { key: key.into(), reason: reason.into() });
-    }
-
-    fn extend(&mut self, found: Vec<(String, String)>) {
-        for (key, reason) in found {
-            self.add(key, reason);
-        }
-    }
-
-    fn finite(&mut self, key: &str, values: &[f64]) -> bool {
-        let ok = values.iter().all(|v| v.is_finite());
-        if !ok {
-            self.add(key, "must be a finite number");
-        }
-        ok
-    }
-}
-
 pub(super) fn validate(c: &Config) -> Vec<Problem> {
-    let mut p = Problems::default();
+    let mut p = Problems::new("");
     let d = &c.devices;
     p.extend(d.laser_camera.validate("devices.laser_camera"));
     p.extend(d.stereo_left.validate("devices.stereo_left"));
@@ -52,7 +30,7 @@ pub(super) fn validate(c: &Config) -> Vec<Problem> {
         for (key, dev, k) in sizes {
             if (dev.width, dev.height) != (k.width, k.height) {
                 p.add(
-                    format!("{key}.width"),
+                    &format!("{key}.width"),
                     format!(
                         "capture size {}x{} differs from the calibrated {}x{}",
                         dev.width, dev.height, k.width, k.height
@@ -67,22 +45,22 @@ pub(super) fn validate(c: &Config) -> Vec<Problem> {
             p.add("sim.world", e.to_string());
         }
     }
-    p.0
+    p.into_vec().into_iter().map(|(key, reason)| Problem { key, reason }).collect()
 }
 
 fn intrinsics(p: &mut Problems, key: &str, k: &Intrinsics) {
     if k.width == 0 || k.height == 0 {
-        p.add(format!("{key}.width"), "image size must be positive");
+        p.add(&format!("{key}.width"), "image size must be positive");
     }
     if !p.finite(key, &[k.fx, k.fy, k.cx, k.cy]) {
         return;
     }
     p.finite(&format!("{key}.distortion"), &k.distortion);
     if k.fx <= 0.0 || k.fy <= 0.0 {
-        p.add(format!("{key}.fx"), "focal lengths must be positive");
+        p.add(&format!("{key}.fx"), "focal lengths must be positive");
     }
     if !(0.0..=f64::from(k.width)).contains(&k.cx) || !(0.0..=f64::from(k.height)).contains(&k.cy) {
-        p.add(format!("{key}.cx"), "principal point must lie inside the image");
+        p.add(&format!("{key}.cx"), "principal point must lie inside the image");
     }
 }
 
@@ -91,7 +69,7 @@ fn mount(p: &mut Problems, key: &str, m: &Mount) {
     p.finite(key, &[m.yaw_deg, m.pitch_deg, m.roll_deg]);
     if m.pitch_deg.abs() >= 90.0 || m.roll_deg.abs() > 180.0 || m.yaw_deg.abs() > 180.0 {
         p.add(
-            format!("{key}.pitch_deg"),
+            &format!("{key}.pitch_deg"),
             "angles out of range (|pitch| < 90, |yaw|, |roll| ≤ 180)",
         );
     }
@@ -105,10 +83,10 @@ fn laser(p: &mut Problems, key: &str, l: &LaserCameraCalibration) {
         return;
     }
     match l.laser_plane.normalized() {
-        None => p.add(format!("{plane}.normal"), "normal must not be zero"),
+        None => p.add(&format!("{plane}.normal"), "normal must not be zero"),
         // The camera must see the plane from a distance, or triangulation is meaningless.
         Some((_, d)) if d.abs() < 10.0 => p.add(
-            format!("{plane}.distance_mm"),
+            &format!("{plane}.distance_mm"),
             "the laser plane passes (nearly) through the camera centre: no triangulation baseline",
         ),
         Some(_) => {}
@@ -123,9 +101,9 @@ fn stereo(p: &mut Problems, key: &str, s: &StereoCalibration) {
     if p.finite(&format!("{key}.translation_right_from_left_mm"), &s.translation_right_from_left_mm)
         && s.baseline_mm() < 1.0
     {
-        p.add(format!("{key}.translation_right_from_left_mm"), "baseline must be at least 1 mm");
+        p.add(&format!("{key}.translation_right_from_left_mm"), "baseline must be at least 1 mm");
     }
     if (s.left.width, s.left.height) != (s.right.width, s.right.height) {
-        p.add(format!("{key}.right.width"), "left and right images must have the same size");
+        p.add(&format!("{key}.right.width"), "left and right images must have the same size");
     }
 }

@@ -37,27 +37,26 @@ pub const CONTROLLER_WATCHDOG_MS: u64 = 500;
 impl SerialConfig {
     /// Problems with the values, as (key path under `key_prefix`, reason); empty when fine.
     pub fn validate(&self, key_prefix: &str) -> Vec<(String, String)> {
-        let mut p = Vec::new();
-        let mut add =
-            |key: &str, reason: &str| p.push((format!("{key_prefix}.{key}"), reason.to_string()));
-        if self.port.trim().is_empty() {
-            add("port", "must name a serial device, e.g. /dev/ttyUSB0");
-        }
-        if self.baud == 0 {
-            add("baud", "must be a positive baud rate, e.g. 115200");
-        }
-        if self.reply_timeout_ms == 0 || self.reply_timeout_ms > 10_000 {
-            add("reply_timeout_ms", "must be between 1 and 10000");
-        }
-        if self.heartbeat_interval_ms == 0 {
-            add("heartbeat_interval_ms", "must be positive");
-        } else if self.heartbeat_interval_ms * 2 > CONTROLLER_WATCHDOG_MS {
-            add("heartbeat_interval_ms", "must be at most half the controller watchdog (500 ms)");
-        }
-        if self.retries > 10 {
-            add("retries", "must be at most 10");
-        }
-        p
+        let mut p = crate::problems::Problems::new(key_prefix);
+        p.check(
+            "port",
+            !self.port.trim().is_empty(),
+            "must name a serial device, e.g. /dev/ttyUSB0",
+        );
+        p.check("baud", self.baud > 0, "must be a positive baud rate, e.g. 115200");
+        p.check(
+            "reply_timeout_ms",
+            (1..=10_000).contains(&self.reply_timeout_ms),
+            "must be between 1 and 10000",
+        );
+        p.check("heartbeat_interval_ms", self.heartbeat_interval_ms > 0, "must be positive");
+        p.check(
+            "heartbeat_interval_ms",
+            self.heartbeat_interval_ms * 2 <= CONTROLLER_WATCHDOG_MS,
+            "must be at most half the controller watchdog (500 ms)",
+        );
+        p.check("retries", self.retries <= 10, "must be at most 10");
+        p.into_vec()
     }
 }
 

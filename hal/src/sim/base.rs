@@ -64,7 +64,7 @@ impl Default for BaseSimParams {
 impl BaseSimParams {
     /// Problems with the values, as (key path under `key_prefix`, reason); empty when fine.
     pub fn validate(&self, key_prefix: &str) -> Vec<(String, String)> {
-        let mut p = Vec::new();
+        let mut p = crate::problems::Problems::new(key_prefix);
         let sigmas = [
             ("translate_slip_frac", self.translate_slip_frac),
             ("lateral_drift_mm_per_m", self.lateral_drift_mm_per_m),
@@ -73,22 +73,16 @@ impl BaseSimParams {
             ("heading_drift_deg_per_rotation", self.heading_drift_deg_per_rotation),
             ("encoder_noise_mm", self.encoder_noise_mm),
             ("encoder_noise_deg", self.encoder_noise_deg),
+            ("time_scale", self.time_scale),
         ];
         for (key, v) in sigmas {
-            if !(v.is_finite() && v >= 0.0) {
-                p.push((format!("{key_prefix}.{key}"), "must be a finite number ≥ 0".to_string()));
-            }
+            p.check(key, v.is_finite() && v >= 0.0, "must be a finite number ≥ 0");
         }
         for (key, v) in [("speed_mm_s", self.speed_mm_s), ("turn_rate_deg_s", self.turn_rate_deg_s)]
         {
-            if !(v.is_finite() && v > 0.0) {
-                p.push((format!("{key_prefix}.{key}"), "must be a finite number > 0".to_string()));
-            }
+            p.check(key, v.is_finite() && v > 0.0, "must be a finite number > 0");
         }
-        if !(self.time_scale.is_finite() && self.time_scale >= 0.0) {
-            p.push((format!("{key_prefix}.time_scale"), "must be a finite number ≥ 0".to_string()));
-        }
-        p
+        p.into_vec()
     }
 }
 

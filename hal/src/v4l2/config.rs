@@ -83,41 +83,36 @@ impl V4l2Config {
     /// Every problem with this configuration, as (key path, reason); empty when it is usable.
     /// `key_prefix` is where the table sits in the user's file, e.g. "laser.camera".
     pub fn validate(&self, key_prefix: &str) -> Vec<(String, String)> {
-        let key = |name: &str| {
-            if key_prefix.is_empty() {
-                name.to_string()
-            } else {
-                format!("{key_prefix}.{name}")
-            }
-        };
-        let mut problems = Vec::new();
-        if self.path.trim().is_empty() {
-            problems.push((key("path"), "must name a device node, e.g. /dev/video0".into()));
-        }
+        let mut p = crate::problems::Problems::new(key_prefix);
+        p.check("path", !self.path.trim().is_empty(), "must name a device node, e.g. /dev/video0");
         for (name, value) in [("width", self.width), ("height", self.height)] {
-            if value == 0 || value > MAX_DIMENSION {
-                problems.push((key(name), format!("{value} is outside 1..={MAX_DIMENSION}")));
-            }
+            p.check(
+                name,
+                (1..=MAX_DIMENSION).contains(&value),
+                format!("{value} is outside 1..={MAX_DIMENSION}"),
+            );
         }
-        if self.pixel_format == PixelFormat::Yuyv && self.width % 2 == 1 {
-            problems.push((key("width"), "YUYV needs an even width".into()));
-        }
-        if self.capture_timeout_ms == 0 || self.capture_timeout_ms > MAX_CAPTURE_TIMEOUT_MS {
-            problems.push((
-                key("capture_timeout_ms"),
-                format!("{} is outside 1..={MAX_CAPTURE_TIMEOUT_MS}", self.capture_timeout_ms),
-            ));
-        }
-        if !(2..=32).contains(&self.buffers) {
-            problems.push((key("buffers"), format!("{} is outside 2..=32", self.buffers)));
-        }
-        if self.reopen_attempts > MAX_REOPEN_ATTEMPTS {
-            problems.push((
-                key("reopen_attempts"),
-                format!("{} is outside 0..={MAX_REOPEN_ATTEMPTS}", self.reopen_attempts),
-            ));
-        }
-        problems
+        p.check(
+            "width",
+            !(self.pixel_format == PixelFormat::Yuyv && self.width % 2 == 1),
+            "YUYV needs an even width",
+        );
+        p.check(
+            "capture_timeout_ms",
+            (1..=MAX_CAPTURE_TIMEOUT_MS).contains(&self.capture_timeout_ms),
+            format!("{} is outside 1..={MAX_CAPTURE_TIMEOUT_MS}", self.capture_timeout_ms),
+        );
+        p.check(
+            "buffers",
+            (2..=32).contains(&self.buffers),
+            format!("{} is outside 2..=32", self.buffers),
+        );
+        p.check(
+            "reopen_attempts",
+            self.reopen_attempts <= MAX_REOPEN_ATTEMPTS,
+            format!("{} is outside 0..={MAX_REOPEN_ATTEMPTS}", self.reopen_attempts),
+        );
+        p.into_vec()
     }
 }
 
