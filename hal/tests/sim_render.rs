@@ -306,6 +306,8 @@ fn sim_cameras_capture_from_the_true_pose() {
     let p = st.capture().unwrap();
     assert_eq!((p.meta.seq, p.left.width(), p.left.height()), (0, 640, 480));
     assert!(p.right_stamp >= p.meta.stamp);
+    // In the simulator both exposures happen at one instant (the render time is no skew).
+    assert_eq!(p.right_stamp, p.meta.stamp);
     let bad = StereoCalibration { rectified: false, ..stereo };
     let e = SimStereoCamera::new(world.clone(), bad, StereoSimParams::default(), truth.clone())
         .unwrap_err();

@@ -10,8 +10,11 @@
 //! puts it rather than where the nearest ray happened to land.
 
 pub use super::laser_params::LaserSimParams;
-use super::raycast::{RayCaster, Surface};
-use super::render::{quantize, render_view_step, surface_value, world_from_mount, RayModel};
+use super::raycast::{Hit, RayCaster, Surface};
+use super::render::{
+    noise_key, par_each, quantize_row, surface_value, upsample_row, world_from_mount, View,
+};
+use super::texture::TextureCache;
 use super::truth::GroundTruth;
 use super::world::World;
 use crate::camera::LaserLineCamera;
@@ -105,32 +108,47 @@ pub fn render_laser(
 ) -> (GrayImage, Option<GrayImage>) {
     let k = &calib.intrinsics;
     let size = (k.width, k.height);
+    let w = k.width as usize;
     let wfc = world_from_mount(pose, &calib.mount);
     let gain = (params.ambient_level / 128.0) as f32;
     let sky = world.sky * gain;
-    let rays = RayModel::new(k);
-    let ambient = render_view_step(
-        world,
-        &rays,
-        size,
-        params.ambient_subsample,
-        k.fx,
-        &wfc,
-        |hit, fp, cache| match hit {
-            None => sky,
-            Some(h) => {
-                surface_value(world, h, fp, cache) * gain * (0.6 + 0.4 * h.cos_incidence as f32)
+    let step = params.ambient_subsample.max(1);
+    let view = View::new(world, k, step, &wfc);
+    let shade = |hit: Option<&Hit>, fp: f64, cache: &mut TextureCache| match hit {
+        None => sky,
+        Some(h) => surface_value(world, h, fp, cache) * gain * (0.6 + 0.4 * h.cos_incidence as f32),
+    };
+    let mut low = vec![0.0f32; view.width * view.height];
+    let low_rows: Vec<_> = low.chunks_mut(view.width.max(1)).enumerate().collect();
+    par_each(low_rows, TextureCache::default, |cache, (y, row)| {
+        view.render_row(y, row, cache, &shade)
+    });
+    let seen = visible_stripe(world, calib, params, pose, &wfc);
+    let mut stripe = vec![0.0f32; w * k.height as usize];
+    splat_stripe(&mut stripe, size, &seen, params.stripe_sigma_px);
+    let mut on = GrayImage::filled(size.0, size.1, 0);
+    let mut off = params.laser_off_frame.then(|| GrayImage::filled(size.0, size.1, 0));
+    let mut off_rows: Vec<Option<&mut [u8]>> = match off.as_mut() {
+        Some(img) => img.as_mut_slice().chunks_mut(w.max(1)).map(Some).collect(),
+        None => Vec::new(),
+    };
+    off_rows.resize_with(k.height as usize, || None);
+    let rows: Vec<_> = on.as_mut_slice().chunks_mut(w.max(1)).zip(off_rows).enumerate().collect();
+    let (sigma, seed) = (params.noise_sigma, params.seed);
+    par_each(
+        rows,
+        || vec![0.0f32; w],
+        |buf, (y, (on_row, off_row))| {
+            upsample_row(&low, view.width, step, y, buf);
+            if let Some(off_row) = off_row {
+                quantize_row(buf, off_row, sigma, noise_key(seed, seq, 2, y));
             }
+            let lit = stripe.get(y * w..(y + 1) * w).unwrap_or(&[]);
+            buf.iter_mut().zip(lit).for_each(|(b, s)| *b += s);
+            quantize_row(buf, on_row, sigma, noise_key(seed, seq, 1, y));
         },
     );
-    let mut on = ambient.clone();
-    let seen = visible_stripe(world, calib, params, pose, &wfc);
-    splat_stripe(&mut on, size, &seen, params.stripe_sigma_px);
-    let on_img = quantize(&on, size, params.noise_sigma, params.seed, seq, 1);
-    let off_img = params
-        .laser_off_frame
-        .then(|| quantize(&ambient, size, params.noise_sigma, params.seed, seq, 2));
-    (on_img, off_img)
+    (on, off)
 }
 
 /// The fan's hits that the camera sees, projected (with distortion), one per ray.
@@ -178,10 +196,10 @@ fn visible_stripe(
         .collect()
 }
 
-/// Add the stripe to `img`: Gaussian vertical profiles, max-accumulated, at every integer
-/// column between consecutive samples of one surface, and at isolated samples' columns.
-fn splat_stripe(img: &mut [f32], size: (u32, u32), seen: &[Option<Seen>], sigma: f64) {
-    let mut stripe = vec![0.0f32; img.len()];
+/// Draw the stripe into the zeroed `stripe`: Gaussian vertical profiles, max-accumulated, at
+/// every integer column between consecutive samples of one surface, and at isolated samples'
+/// columns.
+fn splat_stripe(stripe: &mut [f32], size: (u32, u32), seen: &[Option<Seen>], sigma: f64) {
     let linked = |a: &Seen, b: &Seen| {
         a.surface == b.surface
             && (a.range - b.range).abs() < 30.0 + 0.03 * a.range
@@ -199,16 +217,13 @@ fn splat_stripe(img: &mut [f32], size: (u32, u32), seen: &[Option<Seen>], sigma:
                 let t = if (b.u - a.u).abs() > 1e-12 { (x - a.u) / (b.u - a.u) } else { 0.0 };
                 let v = a.v + t * (b.v - a.v);
                 let inten = a.intensity + t * (b.intensity - a.intensity);
-                splat(&mut stripe, size, x as i64, v, inten, sigma);
+                splat(stripe, size, x as i64, v, inten, sigma);
                 x += 1.0;
             }
         }
         if next.is_none() || prev.is_none() {
-            splat(&mut stripe, size, a.u.round() as i64, a.v, a.intensity, sigma);
+            splat(stripe, size, a.u.round() as i64, a.v, a.intensity, sigma);
         }
-    }
-    for (o, s) in img.iter_mut().zip(stripe) {
-        *o += s;
     }
 }
 

@@ -44,8 +44,8 @@ pub struct Hit {
 /// A world prepared for rays from one origin.
 #[derive(Debug)]
 pub struct RayCaster<'w> {
-    world: &'w World,
-    origin: Vector3<f64>,
+    pub(super) world: &'w World,
+    pub(super) origin: Vector3<f64>,
     /// Bin `b` holds `items[offsets[b]..offsets[b + 1]]`, nearest first.
     offsets: Vec<u32>,
     items: Vec<Entry>,
@@ -53,22 +53,22 @@ pub struct RayCaster<'w> {
 
 /// A face as one origin sees it, copied into each of its bins (contiguous, no indirection).
 #[derive(Debug, Clone, Copy)]
-struct Entry {
+pub(super) struct Entry {
     /// Plan distance below which no hit on this face (or its object's caps) can lie.
-    key: f64,
+    pub(super) key: f64,
     /// Start point relative to the origin, and the edge vector.
-    wz: f64,
-    wy: f64,
-    ez: f64,
-    ey: f64,
-    inv_len: f64,
-    bottom: f64,
-    top: f64,
-    face: u32,
-    object: u32,
+    pub(super) wz: f64,
+    pub(super) wy: f64,
+    pub(super) ez: f64,
+    pub(super) ey: f64,
+    pub(super) inv_len: f64,
+    pub(super) bottom: f64,
+    pub(super) top: f64,
+    pub(super) face: u32,
+    pub(super) object: u32,
     /// Open polyline face, or the side of a solid facing the origin: a hit is a side hit.
     /// Otherwise a solid's back face, kept only to find the caps the ray came through.
-    front: bool,
+    pub(super) front: bool,
 }
 /// Pseudo-angle of a plan direction in [0, 4): monotonic in atan2, opposite directions 2 apart.
 fn pseudo_angle(dz: f64, dy: f64) -> f64 {
@@ -186,10 +186,7 @@ impl<'w> RayCaster<'w> {
         }
         let plan = (dir.x * dir.x + dir.y * dir.y).sqrt(); // hypot is slow and no safer here
         if plan > 1e-12 {
-            let bin = bin_of(pseudo_angle(dir.x, dir.y));
-            let lo = self.offsets.get(bin).copied().unwrap_or(0) as usize;
-            let hi = self.offsets.get(bin + 1).copied().unwrap_or(0) as usize;
-            for e in self.items.get(lo..hi).unwrap_or(&[]) {
+            for e in self.bin(dir.x, dir.y) {
                 if e.key > best_t * plan + 1e-6 {
                     break;
                 }
@@ -219,6 +216,14 @@ impl<'w> RayCaster<'w> {
             h_mm,
             cos_incidence: cos.abs().min(1.0),
         })
+    }
+
+    /// The faces a ray with plan direction `(dz, dy)` may meet, nearest key first.
+    pub(super) fn bin(&self, dz: f64, dy: f64) -> &[Entry] {
+        let bin = bin_of(pseudo_angle(dz, dy));
+        let lo = self.offsets.get(bin).copied().unwrap_or(0) as usize;
+        let hi = self.offsets.get(bin + 1).copied().unwrap_or(0) as usize;
+        self.items.get(lo..hi).unwrap_or(&[])
     }
 
     /// The hit on entry `e`'s face (side or cap) nearer than `best_t`.
@@ -257,7 +262,8 @@ impl<'w> RayCaster<'w> {
     }
 
     /// The ray leaves object `oi` at `t_out` (height `h_out`): did it come through a cap?
-    fn test_caps(
+    /// Distances are in units of `|dir|`, which need not be 1; the cosine returned is `dir.z`.
+    pub(super) fn test_caps(
         &self,
         oi: usize,
         dir: &Vector3<f64>,

@@ -2,7 +2,9 @@
 //! [`StereoCalibration`] (the simulator delivers rectified images, so the calibration must
 //! say so), shaded mildly by incidence and distance, with sensor noise.
 
-use super::render::{quantize, render_view, surface_value, world_from_camera, RayModel};
+use super::raycast::Hit;
+use super::render::{noise_key, par_each, quantize_row, surface_value, world_from_camera, View};
+use super::texture::TextureCache;
 use super::truth::GroundTruth;
 use super::world::World;
 use crate::camera::StereoCamera;
@@ -10,7 +12,6 @@ use crate::error::CameraError;
 use crate::frame::{FrameMeta, StereoFrame};
 use crate::geometry::{Pose2, StereoCalibration};
 use crate::image::GrayImage;
-use nalgebra::Isometry3;
 use serde::{Deserialize, Serialize};
 use std::sync::Arc;
 
@@ -111,37 +112,46 @@ pub fn render_stereo(
     seq: u64,
 ) -> Result<(GrayImage, GrayImage), String> {
     check_rectified(calib)?;
-    let left = world_from_camera(pose, &calib.left_mount.robot_from_camera());
-    let right = world_from_camera(pose, &calib.robot_from_right());
-    Ok((
-        render_one(world, calib, params, &left, seq, 1),
-        render_one(world, calib, params, &right, seq, 2),
-    ))
-}
-
-fn render_one(
-    world: &World,
-    calib: &StereoCalibration,
-    params: &StereoSimParams,
-    wfc: &Isometry3<f64>,
-    seq: u64,
-    tag: u64,
-) -> GrayImage {
     let k = &calib.left;
-    let size = (k.width, k.height);
+    let views = [
+        View::new(world, k, 1, &world_from_camera(pose, &calib.left_mount.robot_from_camera())),
+        View::new(world, k, 1, &world_from_camera(pose, &calib.robot_from_right())),
+    ];
     let gain = params.exposure as f32;
     let shading = params.incidence_shading as f32;
     let falloff = params.distance_falloff_mm;
-    let values =
-        render_view(world, &RayModel::new(k), size, k.fx, wfc, |hit, fp, cache| match hit {
-            None => world.sky * gain,
-            Some(h) => {
-                let light = (1.0 - shading + shading * h.cos_incidence as f32)
-                    / (1.0 + (h.distance_mm / falloff) as f32);
-                surface_value(world, h, fp, cache) * gain * light
+    let shade = |hit: Option<&Hit>, fp: f64, cache: &mut TextureCache| match hit {
+        None => world.sky * gain,
+        Some(h) => {
+            let light = (1.0 - shading + shading * h.cos_incidence as f32)
+                / (1.0 + (h.distance_mm / falloff) as f32);
+            surface_value(world, h, fp, cache) * gain * light
+        }
+    };
+    let mut left = GrayImage::filled(k.width, k.height, 0);
+    let mut right = GrayImage::filled(k.width, k.height, 0);
+    let w = k.width as usize;
+    // Left and right rows interleaved: both cores stay busy to the end, and the two views
+    // share most texture cells.
+    let rows: Vec<(usize, usize, &mut [u8])> = left
+        .as_mut_slice()
+        .chunks_mut(w.max(1))
+        .zip(right.as_mut_slice().chunks_mut(w.max(1)))
+        .enumerate()
+        .flat_map(|(y, (l, r))| [(0, y, l), (1, y, r)])
+        .collect();
+    par_each(
+        rows,
+        || (TextureCache::default(), vec![0.0f32; w]),
+        |(cache, buf), (i, y, out)| {
+            if let Some(view) = views.get(i) {
+                view.render_row(y, buf, cache, &shade);
+                let key = noise_key(params.seed, seq, i as u64 + 1, y);
+                quantize_row(buf, out, params.noise_sigma, key);
             }
-        });
-    quantize(&values, size, params.noise_sigma, params.seed, seq, tag)
+        },
+    );
+    Ok((left, right))
 }
 
 /// The simulated stereo pair: renders the world from the true pose at each capture.
@@ -184,11 +194,12 @@ impl StereoCamera for SimStereoCamera {
 
     fn capture(&mut self) -> Result<StereoFrame, CameraError> {
         let pose = self.truth.get();
+        // Both exposures happen at the same instant in the simulator.
         let stamp = crate::clock::now();
         let (left, right) = render_stereo(&self.world, &self.calib, &self.params, &pose, self.seq)
             .map_err(|reason| CameraError::Unsupported { device: "sim:stereo".into(), reason })?;
         let meta = FrameMeta { seq: self.seq, stamp };
         self.seq += 1;
-        Ok(StereoFrame { meta, right_stamp: crate::clock::now(), left, right })
+        Ok(StereoFrame { meta, right_stamp: stamp, left, right })
     }
 }

@@ -10,6 +10,8 @@
 //! surfaces from shimmering; `plain` (or 0 features) is a flat value with an optional faint
 //! long-wavelength gradient that SIFT does not lock onto.
 
+pub use super::texcache::TextureCache;
+use super::texcache::{sum_blobs, Blob};
 use serde::Deserialize;
 
 /// Which procedural pattern a surface carries.
@@ -105,6 +107,7 @@ pub struct Texture {
     contrast: f32,
     gradient: f32,
     cell: f32,
+    inv_cell: f32,
     /// Mean and `exp(-mean)` of the per-cell Poisson count.
     lambda: f32,
     exp_neg_lambda: f32,
@@ -126,6 +129,7 @@ impl Texture {
             contrast: spec.contrast as f32,
             gradient: spec.gradient as f32,
             cell,
+            inv_cell: 1.0 / cell,
             lambda: lambda.min(60.0),
             exp_neg_lambda: (-lambda.min(60.0)).exp(),
             rmin: 0.5 * spec.blob_min_mm as f32,
@@ -136,10 +140,14 @@ impl Texture {
 
     /// The gray value (not clamped) at `(s, h)` mm, for a pixel covering `footprint_mm`.
     pub fn sample(&self, s: f64, h: f64, footprint_mm: f64) -> f32 {
-        self.eval(s, h, footprint_mm, |i, j, f| f(&self.decode(i, j)))
+        let mut list = Vec::new();
+        self.eval(s, h, footprint_mm, |i, j| {
+            self.dual_cell(i, j, &mut list);
+            &list
+        })
     }
 
-    /// As [`sample`](Self::sample), reusing cells decoded for neighbouring pixels.
+    /// As [`sample`](Self::sample), reusing blob lists built for neighbouring pixels.
     pub fn sample_cached(
         &self,
         cache: &mut TextureCache,
@@ -147,18 +155,15 @@ impl Texture {
         h: f64,
         footprint_mm: f64,
     ) -> f32 {
-        self.eval(s, h, footprint_mm, |i, j, f| {
-            let slot = cache.slot(self.key, i, j);
-            if !(slot.valid && slot.key == self.key && slot.i == i && slot.j == j) {
-                *slot = self.decode(i, j);
-            }
-            f(slot)
+        self.eval(s, h, footprint_mm, |i, j| {
+            cache.list(self.key, i, j, |out| self.dual_cell(i, j, out))
         })
     }
 
-    fn eval<C>(&self, s: f64, h: f64, footprint_mm: f64, mut with_cell: C) -> f32
+    #[inline]
+    fn eval<'a, L>(&self, s: f64, h: f64, footprint_mm: f64, list: L) -> f32
     where
-        C: FnMut(i64, i64, &mut dyn FnMut(&Cell) -> f32) -> f32,
+        L: FnOnce(i64, i64) -> &'a [Blob],
     {
         let (s, h) = (s as f32, h as f32);
         let mut v = self.base;
@@ -170,38 +175,41 @@ impl Texture {
             return v;
         }
         // The 2 × 2 cells around the nearest cell corner hold every blob that can reach (s, h).
-        let (gs, gh) = (s / self.cell, h / self.cell);
-        let (i0, j0) = ((gs - 0.5).floor() as i64, (gh - 0.5).floor() as i64);
-        let fp = footprint_mm.max(0.0) as f32;
+        let (i0, j0) = (floor(s * self.inv_cell - 0.5), floor(h * self.inv_cell - 0.5));
+        v + sum_blobs(list(i0, j0), s, h, footprint_mm.max(0.0) as f32)
+    }
+
+    /// Append the blobs of cells `i0..=i0 + 1` × `j0..=j0 + 1` that can reach the dual cell
+    /// between their centres (a blob reaches at most 1.5 semi-axes from its centre).
+    fn dual_cell(&self, i0: i64, j0: i64, out: &mut Vec<Blob>) {
+        let lo = [(i0 as f32 + 0.5) * self.cell, (j0 as f32 + 0.5) * self.cell];
+        let hi = [lo[0] + self.cell, lo[1] + self.cell];
         for i in i0..=i0 + 1 {
             for j in j0..=j0 + 1 {
-                v += with_cell(i, j, &mut |c: &Cell| c.value(s, h, fp));
+                self.decode(i, j, |b| {
+                    let r = 1.5 * b.a;
+                    if b.cs + r > lo[0] && b.cs - r < hi[0] && b.ch + r > lo[1] && b.ch - r < hi[1]
+                    {
+                        out.push(b);
+                    }
+                });
             }
         }
-        v
     }
 
     /// The blobs of cell `(i, j)`: a pure function of the key and the cell.
-    fn decode(&self, i: i64, j: i64) -> Cell {
+    fn decode<F: FnMut(Blob)>(&self, i: i64, j: i64, mut each: F) {
         let mut rng = CellRng(hash_cell(self.key, i, j));
         let count =
             (poisson(rng.pair().0, self.lambda, self.exp_neg_lambda) as usize).min(MAX_BLOBS);
-        let mut cell = Cell {
-            key: self.key,
-            i,
-            j,
-            valid: true,
-            n: count as u8,
-            blobs: [Blob::default(); MAX_BLOBS],
-        };
-        for b in cell.blobs.iter_mut().take(count) {
+        for _ in 0..count {
             let (us, uh) = rng.pair();
             let (u_size, u_aspect) = rng.pair();
             let (u_angle, u_c) = rng.pair();
             let a = self.rmin + self.rspan * u_size;
             let (sin, cos) = (u_angle * std::f32::consts::PI).sin_cos();
             let sign = if u_c < 0.5 { -1.0 } else { 1.0 };
-            *b = Blob {
+            each(Blob {
                 cs: (i as f32 + us) * self.cell,
                 ch: (j as f32 + uh) * self.cell,
                 a,
@@ -210,89 +218,21 @@ impl Texture {
                 cos,
                 sin,
                 amp: sign * self.contrast * (0.5 + 0.5 * (2.0 * u_c).fract()),
-            };
+                reach2_max: 2.25 * a * a,
+            });
         }
-        cell
     }
+}
+
+/// `x.floor() as i64` without the libm call (`as` saturates, like the original).
+#[inline]
+fn floor(x: f32) -> i64 {
+    let t = x as i64;
+    t - i64::from((t as f32) > x)
 }
 
 /// At most this many blobs per cell (a Poisson tail beyond it is cut).
 const MAX_BLOBS: usize = 16;
-const CACHE_SLOTS: usize = 32;
-
-/// One decoded blob: centre, semi-axes, orientation and signed amplitude.
-#[derive(Debug, Clone, Copy, Default)]
-struct Blob {
-    cs: f32,
-    ch: f32,
-    a: f32,
-    inv_a: f32,
-    inv_b: f32,
-    cos: f32,
-    sin: f32,
-    amp: f32,
-}
-
-/// The decoded blobs of one cell of one texture.
-#[derive(Debug, Clone, Copy, Default)]
-struct Cell {
-    key: u64,
-    i: i64,
-    j: i64,
-    valid: bool,
-    n: u8,
-    blobs: [Blob; MAX_BLOBS],
-}
-
-impl Cell {
-    fn value(&self, s: f32, h: f32, fp: f32) -> f32 {
-        let mut v = 0.0;
-        for b in self.blobs.iter().take(self.n as usize) {
-            let (ds, dh) = (s - b.cs, h - b.ch);
-            // Edge softness in units of the semi-axis: proportional to size, widened by the
-            // pixel footprint; beyond half the blob is faded instead of blurred further.
-            let mut w = 0.25 + fp * b.inv_a;
-            let mut fade = 1.0;
-            if w > 0.5 {
-                fade = 0.5 / w;
-                w = 0.5;
-            }
-            let reach = b.a * (1.0 + w);
-            if ds * ds + dh * dh >= reach * reach {
-                continue;
-            }
-            let x = (ds * b.cos + dh * b.sin) * b.inv_a;
-            let y = (dh * b.cos - ds * b.sin) * b.inv_b;
-            let r = (x * x + y * y).sqrt();
-            let t = ((1.0 + w - r) / (2.0 * w)).clamp(0.0, 1.0);
-            v += b.amp * t * t * (3.0 - 2.0 * t) * fade;
-        }
-        v
-    }
-}
-
-/// Cells decoded for recent pixels, so neighbouring pixels on one surface do not redo the
-/// hashing; one per rendering thread. Purely a speed-up: results are identical without it.
-#[derive(Debug, Clone)]
-pub struct TextureCache {
-    slots: Vec<Cell>,
-}
-
-impl Default for TextureCache {
-    fn default() -> Self {
-        TextureCache { slots: vec![Cell::default(); CACHE_SLOTS] }
-    }
-}
-
-impl TextureCache {
-    fn slot(&mut self, key: u64, i: i64, j: i64) -> &mut Cell {
-        let k = (key ^ (i as u64).wrapping_mul(0x9e37_79b9) ^ (j as u64).wrapping_mul(0x85eb_ca6b))
-            as usize;
-        let len = self.slots.len();
-        // `slots` is never empty; the modulo keeps the index in range regardless.
-        &mut self.slots[(k ^ (k >> 17)) % len]
-    }
-}
 
 /// The splitmix64 finaliser: a good 64-bit mixing function.
 pub(crate) fn mix(mut z: u64) -> u64 {
