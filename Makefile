@@ -45,7 +45,7 @@ fmt:
 	$(CARGO) fmt --all
 
 bench: deps
-	$(CARGO) bench --bench render
+	$(CARGO) bench -p dsloc-hal --bench render
 
 clean:
 	$(CARGO) clean
