@@ -1,0 +1,55 @@
+//! `dsloc sim render`: the PNG files it writes, and its errors.
+
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // tests fail by panicking
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+fn dsloc(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_dsloc"))
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+fn size(path: &Path) -> (u32, u32) {
+    image::image_dimensions(path).unwrap()
+}
+
+#[test]
+fn renders_every_sensor_and_a_top_view() {
+    let out = tempfile::tempdir().unwrap();
+    let dir = out.path().join("render");
+    let o = dsloc(&["sim", "render", "--pose", "300,-100,-15", "--out", dir.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    for name in ["laser.png", "laser_off.png", "left.png", "right.png"] {
+        assert_eq!(size(&dir.join(name)), (640, 480), "{name}");
+    }
+    let (w, h) = size(&dir.join("top.png"));
+    assert!(w > 300 && h > 300, "top view {w}x{h}");
+    let laser = image::open(dir.join("laser.png")).unwrap().into_luma8();
+    let off = image::open(dir.join("laser_off.png")).unwrap().into_luma8();
+    let brighter = laser.pixels().zip(off.pixels()).filter(|(a, b)| a.0[0] > b.0[0] + 60).count();
+    assert!(brighter > 50, "the laser-on frame shows a stripe ({brighter} bright pixels)");
+}
+
+#[test]
+fn a_bad_pose_or_world_is_a_clear_error() {
+    let out = tempfile::tempdir().unwrap();
+    let o = dsloc(&["sim", "render", "--pose", "1,2", "--out", out.path().to_str().unwrap()]);
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("Z,Y,THETA"));
+    let o = dsloc(&[
+        "sim",
+        "render",
+        "--pose",
+        "0,0,0",
+        "--world",
+        "/nonexistent/world.toml",
+        "--out",
+        out.path().to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("/nonexistent/world.toml"));
+}
