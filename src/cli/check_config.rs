@@ -1,18 +1,17 @@
 //! `dsloc check-config`: validate a configuration file and nothing else.
 
-use crate::config::Config;
+use crate::config::{Backend, Config};
 use std::path::Path;
 
 pub(super) fn run(path: &Path) -> anyhow::Result<()> {
     let config = Config::load(path)?;
-    println!(
-        "{}: ok (backend {:?}{})",
-        path.display(),
-        config.devices.backend,
-        match config.devices.backend {
-            crate::config::Backend::Sim => format!(", world {}", config.world_path().display()),
-            crate::config::Backend::Linux => String::new(),
-        }
-    );
+    match config.devices.backend {
+        Backend::Sim => println!(
+            "{}: ok (backend sim, world {})",
+            path.display(),
+            config.world_path().display()
+        ),
+        Backend::Linux => println!("{}: ok (backend linux)", path.display()),
+    }
     Ok(())
 }
