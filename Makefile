@@ -27,11 +27,17 @@ deps:
 build: deps
 	$(CARGO) build --release
 
-# The main job. At this stage: render the simulated lab along a few poses of a route.
+# Poses of the lab route (config/worlds/lab.toml): Z,Y,THETA in mm, mm, degrees.
+ROUTE_POSES := 0,0,0 700,0,0 1200,0,60 1200,600,90 1200,1000,180 500,1000,180 0,1000,270
+
+# The main job. At this stage: check the configuration, then render the simulated lab at the
+# poses of its route (laser frame, stereo pair, top view per pose).
 run: build
 	./target/release/dsloc check-config --config config/dsloc.toml
-	./target/release/dsloc sim render --config config/dsloc.toml --pose 0,0,0 --out $(OUT)/render/start
-	./target/release/dsloc sim render --config config/dsloc.toml --pose 600,0,25 --out $(OUT)/render/step
+	@i=0; for pose in $(ROUTE_POSES); do \
+	  ./target/release/dsloc sim render --config config/dsloc.toml --pose $$pose \
+	    --out $(OUT)/render/pose$$i || exit 1; i=$$((i+1)); \
+	done
 	@echo "dsloc: renders written under $(OUT)/render/"
 
 test: deps
