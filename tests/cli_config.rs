@@ -50,7 +50,9 @@ fn a_corrupt_file_fails_naming_file_and_line() {
     let o = dsloc(&["check-config", "--config", path.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(1));
     let err = stderr(&o);
-    assert!(err.contains("dsloc.toml:"), "{err}");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let line = text.lines().position(|l| l == "[devices").unwrap() + 1;
+    assert!(err.contains(&format!("dsloc.toml:{line}:")), "line {line} not named: {err}");
 }
 
 #[test]

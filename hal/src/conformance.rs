@@ -131,7 +131,8 @@ pub fn wheel_controller(
     for (mv, size) in moves {
         let odo = wheel.execute(mv, timeout).or_else(|e| fail(&name, format!("{mv:?}: {e}")))?;
         let (along, across) = match mv {
-            Move::Translate { .. } => (odo.dz_mm, odo.dtheta_rad.abs() * 1000.0),
+            // Off-axis motion in comparable units: mm, and radians as mm at 1 m.
+            Move::Translate { .. } => (odo.dz_mm, odo.dy_mm.abs() + odo.dtheta_rad.abs() * 1000.0),
             Move::Rotate { .. } => (odo.dtheta_rad, (odo.dz_mm.abs() + odo.dy_mm.abs()) / 1000.0),
         };
         if (along - size).abs() > tolerance * size.abs() {

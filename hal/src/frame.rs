@@ -16,8 +16,8 @@ impl Stamp {
 /// Sequence number and time of capture, set by the driver.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct FrameMeta {
-    /// Counts the frames a device delivered since it was opened, from 0, without gaps unless
-    /// the device dropped frames.
+    /// Counts the frames a camera object delivered through its trait since it was built, from
+    /// 0, without gaps (frames the driver dropped or used internally are not counted).
     pub seq: u64,
     /// When the frame was exposed, on the device's clock.
     pub stamp: Stamp,

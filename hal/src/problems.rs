@@ -48,10 +48,20 @@ impl Problems {
         self.found.extend(found);
     }
 
+    /// Whether nothing was found so far.
+    pub fn is_empty(&self) -> bool {
+        self.found.is_empty()
+    }
+
     /// Everything found, in the order found.
     pub fn into_vec(self) -> Vec<(String, String)> {
         self.found
     }
+}
+
+/// Problems as one line, for an error message: `key: reason; key: reason`.
+pub fn joined(problems: &[(String, String)]) -> String {
+    problems.iter().map(|(k, r)| format!("{k}: {r}")).collect::<Vec<_>>().join("; ")
 }
 
 #[cfg(test)]

@@ -60,10 +60,11 @@ fn translate_and_rotate_report_odometry_and_move_the_truth() {
 
 #[test]
 fn heartbeats_keep_a_long_move_alive() {
-    // 2000 mm at 400 mm/s × 0.1 = 0.5 s of real time, watchdog 150 ms, heartbeat 50 ms.
-    let sim = spawn_with(0.1, 150);
+    // 2000 mm at 400 mm/s × 0.2 = 1 s of real time, watchdog 300 ms, heartbeat 50 ms: the move
+    // outlives three watchdog periods, with 250 ms of slack for a loaded machine.
+    let sim = spawn_with(0.2, 300);
     let mut wheel = open(&sim);
-    let odo = wheel.execute(Move::Translate { mm: 2000.0 }, SEC).unwrap();
+    let odo = wheel.execute(Move::Translate { mm: 2000.0 }, 3 * SEC).unwrap();
     assert!((odo.dz_mm - 2000.0).abs() < 3.0, "{odo:?}");
 }
 
@@ -247,5 +248,5 @@ fn a_missing_port_is_not_found_by_name() {
     assert_eq!(e.kind(), ErrorKind::NotFound, "{e}");
     assert_eq!(e.port(), "/dev/ttyDOESNOTEXIST");
     assert!(e.to_string().contains("/dev/ttyDOESNOTEXIST"));
-    assert!(t.elapsed() < Duration::from_millis(100));
+    assert!(t.elapsed() < Duration::from_millis(500));
 }

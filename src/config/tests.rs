@@ -109,7 +109,7 @@ fn every_invalid_value_is_listed() {
         "calibration.laser.intrinsics.fx",
         "calibration.laser.laser_plane.normal",
         "calibration.stereo.translation_right_from_left_mm",
-        "calibration.stereo.left",
+        "calibration.stereo.left.cy",
     ] {
         assert!(keys.contains(&k), "{k} missing from {keys:?}");
     }

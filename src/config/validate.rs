@@ -3,7 +3,7 @@
 
 use super::{Backend, Config, Problem};
 use dsloc_hal::problems::Problems;
-use dsloc_hal::{Intrinsics, LaserCameraCalibration, Mount, StereoCalibration};
+use dsloc_hal::{LaserCameraCalibration, Mount, StereoCalibration};
 
 pub(super) fn validate(c: &Config) -> Vec<Problem> {
     let mut p = Problems::new("");
@@ -44,39 +44,38 @@ pub(super) fn validate(c: &Config) -> Vec<Problem> {
         if let Err(e) = dsloc_hal::sim::world::World::load(&world) {
             p.add("sim.world", e.to_string());
         }
+        if let Err(reason) = dsloc_hal::sim::stereo::check_rectified(&c.calibration.stereo) {
+            p.add("calibration.stereo", format!("the simulator needs a rectified pair: {reason}"));
+        }
+        let watchdog = c.sim.controller.watchdog_ms;
+        p.check("sim.controller.watchdog_ms", watchdog >= 50, "must be at least 50 ms");
+        p.check(
+            "devices.wheel.heartbeat_interval_ms",
+            d.wheel.heartbeat_interval_ms * 2 <= watchdog,
+            format!("must be at most half of sim.controller.watchdog_ms ({watchdog} ms)"),
+        );
     }
     p.into_vec().into_iter().map(|(key, reason)| Problem { key, reason }).collect()
 }
 
-fn intrinsics(p: &mut Problems, key: &str, k: &Intrinsics) {
-    if k.width == 0 || k.height == 0 {
-        p.add(&format!("{key}.width"), "image size must be positive");
-    }
-    if !p.finite(key, &[k.fx, k.fy, k.cx, k.cy]) {
-        return;
-    }
-    p.finite(&format!("{key}.distortion"), &k.distortion);
-    if k.fx <= 0.0 || k.fy <= 0.0 {
-        p.add(&format!("{key}.fx"), "focal lengths must be positive");
-    }
-    if !(0.0..=f64::from(k.width)).contains(&k.cx) || !(0.0..=f64::from(k.height)).contains(&k.cy) {
-        p.add(&format!("{key}.cx"), "principal point must lie inside the image");
-    }
-}
-
 fn mount(p: &mut Problems, key: &str, m: &Mount) {
     p.finite(&format!("{key}.position_mm"), &m.position_mm);
-    p.finite(key, &[m.yaw_deg, m.pitch_deg, m.roll_deg]);
-    if m.pitch_deg.abs() >= 90.0 || m.roll_deg.abs() > 180.0 || m.yaw_deg.abs() > 180.0 {
-        p.add(
-            &format!("{key}.pitch_deg"),
-            "angles out of range (|pitch| < 90, |yaw|, |roll| ≤ 180)",
+    let angles = [
+        ("yaw_deg", m.yaw_deg, 180.0),
+        ("pitch_deg", m.pitch_deg, 89.9),
+        ("roll_deg", m.roll_deg, 180.0),
+    ];
+    for (name, v, max) in angles {
+        p.check(
+            &format!("{key}.{name}"),
+            v.is_finite() && v.abs() <= max,
+            format!("must lie within ±{max}°"),
         );
     }
 }
 
 fn laser(p: &mut Problems, key: &str, l: &LaserCameraCalibration) {
-    intrinsics(p, &format!("{key}.intrinsics"), &l.intrinsics);
+    p.extend(l.intrinsics.problems(&format!("{key}.intrinsics")));
     mount(p, &format!("{key}.mount"), &l.mount);
     let plane = format!("{key}.laser_plane");
     if !p.finite(&plane, &l.laser_plane.normal) || !p.finite(&plane, &[l.laser_plane.distance_mm]) {
@@ -94,8 +93,8 @@ fn laser(p: &mut Problems, key: &str, l: &LaserCameraCalibration) {
 }
 
 fn stereo(p: &mut Problems, key: &str, s: &StereoCalibration) {
-    intrinsics(p, &format!("{key}.left"), &s.left);
-    intrinsics(p, &format!("{key}.right"), &s.right);
+    p.extend(s.left.problems(&format!("{key}.left")));
+    p.extend(s.right.problems(&format!("{key}.right")));
     mount(p, &format!("{key}.left_mount"), &s.left_mount);
     p.finite(&format!("{key}.rotation_right_from_left"), &s.rotation_right_from_left);
     if p.finite(&format!("{key}.translation_right_from_left_mm"), &s.translation_right_from_left_mm)
@@ -103,7 +102,9 @@ fn stereo(p: &mut Problems, key: &str, s: &StereoCalibration) {
     {
         p.add(&format!("{key}.translation_right_from_left_mm"), "baseline must be at least 1 mm");
     }
-    if (s.left.width, s.left.height) != (s.right.width, s.right.height) {
-        p.add(&format!("{key}.right.width"), "left and right images must have the same size");
-    }
+    p.check(
+        &format!("{key}.right.width"),
+        (s.left.width, s.left.height) == (s.right.width, s.right.height),
+        "left and right images must have the same size",
+    );
 }

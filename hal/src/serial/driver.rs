@@ -3,7 +3,7 @@
 
 use super::config::SerialConfig;
 use super::link::{not_connected, Link};
-use super::protocol::{Command, OdoFields, ReplyBody, StateWord};
+use super::protocol::{Command, OdoFields, ReplyBody, StateWord, MAX_ROTATE_RAD, MAX_TRANSLATE_MM};
 use crate::error::WheelError;
 use crate::frame::Stamp;
 use crate::wheel::{Move, Odometry, WheelController, WheelState, WheelStatus};
@@ -72,7 +72,7 @@ impl SerialWheelController {
         let mut attempt = 0;
         while attempt <= self.cfg.retries {
             let seq = self.link.send(cmd)?;
-            match self.link.await_reply(seq, Instant::now() + timeout)? {
+            match self.link.await_reply(seq, deadline_after(timeout))? {
                 Some(ReplyBody::Error { code, .. }) if code == "SEQ" && !resynced => {
                     resynced = true
                 }
@@ -107,7 +107,12 @@ impl SerialWheelController {
             match self.link.await_reply(seq, (Instant::now() + ack_timeout).min(deadline))? {
                 Some(ReplyBody::Accepted) => return Ok(None),
                 Some(ReplyBody::Done(o)) => return Ok(Some(odometry(&o))),
-                Some(ReplyBody::Error { code, .. }) if code == "SEQ" && !resent => resent = true,
+                // SEQ and CHECKSUM both mean the move was not run: send it once more.
+                Some(ReplyBody::Error { code, .. })
+                    if (code == "SEQ" || code == "CHECKSUM") && !resent =>
+                {
+                    resent = true
+                }
                 Some(other) => return Err(self.refused_or_unexpected(cmd.mnemonic(), other)),
                 None => break,
             }
@@ -136,7 +141,7 @@ impl SerialWheelController {
     }
 
     fn run_move(&mut self, cmd: Command, timeout: Duration) -> Result<Odometry, WheelError> {
-        let deadline = Instant::now() + timeout;
+        let deadline = deadline_after(timeout);
         self.link.last_bad = None;
         self.link.move_inbox.clear();
         if let Some(odo) = self.start_move(cmd, deadline)? {
@@ -186,15 +191,17 @@ impl WheelController for SerialWheelController {
             Move::Translate { mm } => Command::Translate { mm },
             Move::Rotate { rad } => Command::Rotate { rad },
         };
-        if let Command::Translate { mm: v } | Command::Rotate { rad: v } = cmd {
-            if !v.is_finite() {
-                let message = format!("{mv:?} is not finite");
-                return Err(WheelError::Rejected {
-                    port: self.cfg.port.clone(),
-                    code: "RANGE".into(),
-                    message,
-                });
-            }
+        let (value, limit) = match mv {
+            Move::Translate { mm } => (mm, MAX_TRANSLATE_MM),
+            Move::Rotate { rad } => (rad, MAX_ROTATE_RAD),
+        };
+        // Refuse here what the controller would refuse: nothing out of range goes on the line.
+        if !(value.is_finite() && value.abs() <= limit) {
+            return Err(WheelError::Rejected {
+                port: self.cfg.port.clone(),
+                code: "RANGE".into(),
+                message: format!("{mv:?} is outside ±{limit} or not finite"),
+            });
         }
         let result = self.run_move(cmd, timeout);
         self.link.active_move = None;
@@ -228,4 +235,10 @@ impl WheelController for SerialWheelController {
     fn set_laser(&mut self, on: bool) -> Result<(), WheelError> {
         self.expect_ok(Command::Laser { on })
     }
+}
+
+/// `timeout` from now, saturating instead of overflowing for huge timeouts.
+fn deadline_after(timeout: Duration) -> Instant {
+    let now = Instant::now();
+    now.checked_add(timeout).unwrap_or_else(|| now + Duration::from_secs(86_400 * 365))
 }

@@ -170,7 +170,7 @@ fn visible_stripe(
         (f64::from(k.width), f64::from(k.height)),
     ]
     .iter()
-    .map(|&(u, v)| k.unproject(u, v).norm_squared())
+    .filter_map(|&(u, v)| k.unproject(u, v).map(|n| n.norm_squared()))
     .fold(0.0, f64::max)
         * 1.2;
     let (_, hits) = laser_fan(world, calib, params, pose);
@@ -262,23 +262,12 @@ impl SimLaserCamera {
         truth: GroundTruth,
     ) -> Result<Self, CameraError> {
         let mut problems = params.validate("");
-        let k = &calib.intrinsics;
-        if !((1..=8192).contains(&k.width)
-            && (1..=8192).contains(&k.height)
-            && k.fx > 0.0
-            && k.fy > 0.0)
-        {
-            problems.push((
-                "intrinsics".into(),
-                "need 1..=8192 pixels and positive focal lengths".into(),
-            ));
-        }
+        problems.extend(calib.intrinsics.problems("intrinsics"));
         if calib.laser_plane.normalized().is_none() {
             problems.push(("laser_plane.normal".into(), "must be a non-zero vector".into()));
         }
         if !problems.is_empty() {
-            let reason =
-                problems.iter().map(|(k, r)| format!("{k}: {r}")).collect::<Vec<_>>().join("; ");
+            let reason = crate::problems::joined(&problems);
             return Err(CameraError::Unsupported { device: "sim:laser".into(), reason });
         }
         Ok(SimLaserCamera { world, calib, params, truth, seq: 0 })

@@ -60,19 +60,8 @@ impl LaserSimParams {
     /// Every problem as `(key path, reason)`, keys prefixed with `key_prefix` (e.g.
     /// `"sim.laser"`); empty when the parameters are usable.
     pub fn validate(&self, key_prefix: &str) -> Vec<(String, String)> {
-        let key = |k: &str| {
-            if key_prefix.is_empty() {
-                k.to_string()
-            } else {
-                format!("{key_prefix}.{k}")
-            }
-        };
-        let mut out = Vec::new();
-        let mut need = |k: &str, ok: bool, why: &str| {
-            if !ok {
-                out.push((key(k), why.to_string()));
-            }
-        };
+        let mut p = crate::problems::Problems::new(key_prefix);
+        let mut need = |k: &str, ok: bool, why: &str| p.check(k, ok, why);
         need("emitter_mm", self.emitter_mm.iter().all(|v| v.is_finite()), "must be finite");
         need(
             "fan_half_angle_deg",
@@ -112,7 +101,7 @@ impl LaserSimParams {
             self.rays_per_column >= 0.5 && self.rays_per_column <= 64.0,
             "must be within 0.5..=64",
         );
-        out
+        p.into_vec()
     }
 
     /// Stripe brightness at `range_mm` from the emitter, hitting with incidence cosine `cos`.

@@ -41,7 +41,12 @@ impl RayModel {
         let mut xy = Vec::with_capacity(cols * rows);
         for j in 0..rows {
             for i in 0..cols {
-                let n = k.unproject((i * GRID_STEP) as f64, (j * GRID_STEP) as f64);
+                // Intrinsics::problems refuses models that cannot be inverted over the image;
+                // beyond it (the last grid node) fall back to the distorted coordinates.
+                let (u, v) = ((i * GRID_STEP) as f64, (j * GRID_STEP) as f64);
+                let n = k.unproject(u, v).unwrap_or_else(|| {
+                    nalgebra::Vector2::new((u - k.cx) / k.fx, (v - k.cy) / k.fy)
+                });
                 xy.push([n.x, n.y]);
             }
         }

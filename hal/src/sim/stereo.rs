@@ -47,30 +47,20 @@ impl StereoSimParams {
     /// Every problem as `(key path, reason)`, keys prefixed with `key_prefix` (e.g.
     /// `"sim.stereo"`); empty when the parameters are usable.
     pub fn validate(&self, key_prefix: &str) -> Vec<(String, String)> {
-        let key = |k: &str| {
-            if key_prefix.is_empty() {
-                k.to_string()
-            } else {
-                format!("{key_prefix}.{k}")
-            }
-        };
-        let mut out = Vec::new();
-        let checks = [
-            ("exposure", self.exposure > 0.0 && self.exposure <= 10.0, "must be within (0, 10]"),
-            (
-                "incidence_shading",
-                (0.0..=1.0).contains(&self.incidence_shading),
-                "must be within 0..=1",
-            ),
-            ("distance_falloff_mm", self.distance_falloff_mm > 0.0, "must be > 0 (and may be inf)"),
-            ("noise_sigma", (0.0..=50.0).contains(&self.noise_sigma), "must be within 0..=50"),
-        ];
-        for (k, ok, why) in checks {
-            if !ok {
-                out.push((key(k), why.to_string()));
-            }
-        }
-        out
+        let mut p = crate::problems::Problems::new(key_prefix);
+        p.check("exposure", self.exposure > 0.0 && self.exposure <= 10.0, "must be within (0, 10]");
+        p.check(
+            "incidence_shading",
+            (0.0..=1.0).contains(&self.incidence_shading),
+            "must be within 0..=1",
+        );
+        p.check(
+            "distance_falloff_mm",
+            self.distance_falloff_mm > 0.0,
+            "must be > 0 (and may be inf)",
+        );
+        p.check("noise_sigma", (0.0..=50.0).contains(&self.noise_sigma), "must be within 0..=50");
+        p.into_vec()
     }
 }
 
@@ -79,6 +69,7 @@ impl StereoSimParams {
 pub fn check_rectified(calib: &StereoCalibration) -> Result<(), String> {
     let [tx, ty, tz] = calib.translation_right_from_left_mm;
     let k = &calib.left;
+    let intrinsics = k.problems("left");
     if !calib.rectified {
         Err("the simulator renders rectified images: set `rectified = true`".into())
     } else if calib.left != calib.right {
@@ -91,12 +82,8 @@ pub fn check_rectified(calib: &StereoCalibration) -> Result<(), String> {
         Err(format!(
             "translation_right_from_left_mm must be [-baseline, 0, 0], not [{tx}, {ty}, {tz}]"
         ))
-    } else if !((1..=8192).contains(&k.width)
-        && (1..=8192).contains(&k.height)
-        && k.fx > 0.0
-        && k.fy > 0.0)
-    {
-        Err("intrinsics need 1..=8192 pixels and positive focal lengths".into())
+    } else if !intrinsics.is_empty() {
+        Err(crate::problems::joined(&intrinsics))
     } else {
         Ok(())
     }
@@ -179,9 +166,7 @@ impl SimStereoCamera {
         check_rectified(&calib).map_err(unsupported)?;
         let problems = params.validate("");
         if !problems.is_empty() {
-            return Err(unsupported(
-                problems.iter().map(|(k, r)| format!("{k}: {r}")).collect::<Vec<_>>().join("; "),
-            ));
+            return Err(unsupported(crate::problems::joined(&problems)));
         }
         Ok(SimStereoCamera { world, calib, params, truth, seq: 0 })
     }

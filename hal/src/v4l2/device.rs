@@ -47,10 +47,9 @@ impl V4l2Camera {
     pub fn open(config: &V4l2Config) -> Result<Self, CameraError> {
         let problems = config.validate("");
         if !problems.is_empty() {
-            let list: Vec<String> = problems.iter().map(|(k, r)| format!("{k}: {r}")).collect();
             return Err(CameraError::Unsupported {
                 device: config.path.clone(),
-                reason: format!("invalid configuration: {}", list.join("; ")),
+                reason: format!("invalid configuration: {}", crate::problems::joined(&problems)),
             });
         }
         let (node, session, negotiated) = connect(config)?;

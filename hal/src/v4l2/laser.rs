@@ -20,6 +20,9 @@ pub struct V4l2LaserCamera<C: FrameSource = V4l2Camera> {
     settle_frames: u32,
     /// What we last told the switch; `None` when unknown (at start, after a failure).
     laser_on: Option<bool>,
+    /// Sequence number of the next laser frame: settle and laser-off frames use driver
+    /// sequence numbers too, so the frame numbering is our own.
+    next_seq: u64,
 }
 
 impl<C: FrameSource> fmt::Debug for V4l2LaserCamera<C> {
@@ -43,7 +46,13 @@ impl V4l2LaserCamera<V4l2Camera> {
 impl<C: FrameSource> V4l2LaserCamera<C> {
     /// The laser camera on any frame source.
     pub fn with_source(camera: C, switch: Option<Box<dyn LaserSwitch>>) -> Self {
-        V4l2LaserCamera { camera, switch, settle_frames: DEFAULT_SETTLE_FRAMES, laser_on: None }
+        V4l2LaserCamera {
+            camera,
+            switch,
+            settle_frames: DEFAULT_SETTLE_FRAMES,
+            laser_on: None,
+            next_seq: 0,
+        }
     }
 
     /// Drop `n` frames after each switch of the laser instead of [`DEFAULT_SETTLE_FRAMES`].
@@ -116,8 +125,10 @@ impl<C: FrameSource> LaserLineCamera for V4l2LaserCamera<C> {
                 self.settle()?;
             }
         }
-        let (meta, laser_on) = self.camera.capture()?;
+        let (mut meta, laser_on) = self.camera.capture()?;
         let laser_off = self.capture_off();
+        meta.seq = self.next_seq;
+        self.next_seq += 1;
         Ok(LaserFrame { meta, laser_on, laser_off })
     }
 }
@@ -191,10 +202,12 @@ mod tests {
         let c = "capture /dev/video0";
         assert_eq!(take(&log), ["laser on", c, c, "laser off", c, c, "laser on"]);
         // Second capture: the laser is known to be on, no settling before the on frame.
-        let frame = laser.capture().unwrap();
-        assert_eq!(frame.laser_on.get(0, 0), Some(201));
-        assert_eq!(frame.laser_off.and_then(|i| i.get(0, 0)), Some(11));
+        let second = laser.capture().unwrap();
+        assert_eq!(second.laser_on.get(0, 0), Some(201));
+        assert_eq!(second.laser_off.as_ref().and_then(|i| i.get(0, 0)), Some(11));
         assert_eq!(take(&log), [c, "laser off", c, c, "laser on"]);
+        // Settle and off frames do not count: laser frames are numbered 0, 1, ...
+        assert_eq!((frame.meta.seq, second.meta.seq), (0, 1));
     }
 
     #[test]
