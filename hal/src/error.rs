@@ -44,6 +44,10 @@ impl fmt::Display for ErrorKind {
     }
 }
 
+/// errno values meaning the device node is there but the device is gone (unplugged):
+/// EIO, ENXIO, ENODEV, EPIPE, ESHUTDOWN.
+pub const GONE_ERRNOS: [i32; 5] = [5, 6, 19, 32, 108];
+
 impl ErrorKind {
     /// Map an operating-system error onto a kind.
     pub fn from_io(e: &std::io::Error) -> Self {
@@ -59,9 +63,7 @@ impl ErrorKind {
             K::ResourceBusy => ErrorKind::Busy,
             K::Unsupported | K::InvalidInput => ErrorKind::Unsupported,
             _ => match e.raw_os_error() {
-                // ENODEV, ENXIO: the device node is there but the device is gone.
-                Some(19) | Some(6) => ErrorKind::Disconnected,
-                Some(16) => ErrorKind::Busy,
+                Some(errno) if GONE_ERRNOS.contains(&errno) => ErrorKind::Disconnected,
                 _ => ErrorKind::Other,
             },
         }

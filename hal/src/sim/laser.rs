@@ -40,7 +40,7 @@ pub struct LaserHit {
 
 /// The laser fan at `pose`: the emitter (map frame) and one entry per ray, right to left,
 /// `None` where the ray meets nothing within `max_range_mm`. Empty when the laser plane is
-/// unusable (zero normal, or containing the vertical through the robot).
+/// unusable (zero normal, or a plane parallel to the robot's forward axis).
 pub fn laser_fan(
     world: &World,
     calib: &LaserCameraCalibration,

@@ -267,7 +267,7 @@ impl World {
     }
 }
 
-/// Twice the signed area's half: positive for a counter-clockwise polygon (z right, y up).
+/// The signed area (shoelace formula): positive for a counter-clockwise polygon (z right, y up).
 pub(crate) fn signed_area(poly: &[[f64; 2]]) -> f64 {
     let n = poly.len();
     (0..n)

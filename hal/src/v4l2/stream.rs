@@ -12,14 +12,12 @@ use super::config::{V4l2Config, MAX_CAPTURE_TIMEOUT_MS};
 use super::negotiate::Negotiated;
 use super::pixfmt::{bad_frame, to_gray};
 use crate::clock;
-use crate::error::CameraError;
+use crate::error::{CameraError, GONE_ERRNOS};
 use crate::frame::Stamp;
 use crate::image::GrayImage;
 
 /// poll(2) event "data to read": a filled buffer is waiting.
 const POLLIN: i16 = 0x001;
-/// errno values that mean the device went away (unplugged, USB reset).
-const GONE_ERRNOS: [i32; 5] = [5, 6, 19, 32, 108]; // EIO ENXIO ENODEV EPIPE ESHUTDOWN
 
 pub(super) struct Session {
     pub device: Device,
