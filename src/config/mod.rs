@@ -26,6 +26,7 @@ pub struct Config {
     pub devices: DevicesConfig,
     pub sim: SimConfig,
     pub calibration: CalibrationConfig,
+    pub laser: crate::laser::LaserParams,
     /// Where the file was read from; relative paths inside it are relative to its folder.
     #[serde(skip)]
     pub source: Option<PathBuf>,

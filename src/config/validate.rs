@@ -19,6 +19,12 @@ pub(super) fn validate(c: &Config) -> Vec<Problem> {
     p.finite("sim.start_pose", &[s.z_mm, s.y_mm, s.theta_deg]);
 
     laser(&mut p, "calibration.laser", &c.calibration.laser);
+    let l = &c.laser;
+    p.extend(l.stripe.validate("laser.stripe"));
+    p.extend(l.triangulation.validate("laser.triangulation"));
+    p.extend(l.profile.validate("laser.profile"));
+    p.extend(l.tricp.validate("laser.tricp"));
+    p.extend(l.uncertainty.validate("laser.uncertainty"));
     stereo(&mut p, "calibration.stereo", &c.calibration.stereo);
 
     if d.backend == Backend::Linux {
