@@ -1,0 +1,206 @@
+//! The whole laser path on the simulator: rendered frames → profiles → TrICP, over the lab
+//! route's steps (translations 400–700 mm, rotations 20–40°) with seeded sensor noise and
+//! odometry noise on the initial guess. Assertions on medians and tails of many trials.
+//!
+//! `cargo test --release --test laser_accuracy -- --nocapture` prints the table by overlap.
+
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // tests fail by panicking
+
+use dsloc::laser::profile::profile_from_frame;
+use dsloc::laser::tricp::{trimmed_icp, ModelTree};
+use dsloc::laser::uncertainty::icp_uncertainty;
+use dsloc::laser::{LaserParams, Profile};
+use dsloc_hal::geometry::wrap_angle;
+use dsloc_hal::sim::laser::{render_laser, LaserSimParams};
+use dsloc_hal::sim::world::World;
+use dsloc_hal::{FrameMeta, LaserFrame, Pose2};
+use rand::{Rng, SeedableRng};
+use rand_pcg::Pcg64;
+use std::path::Path;
+
+/// The lab route (config/worlds/lab.toml): `Some(mm)` translate, `None` with degrees rotate.
+const ROUTE: [(char, f64); 20] = [
+    ('T', 700.0),
+    ('T', 500.0),
+    ('R', 20.0),
+    ('R', 40.0),
+    ('R', 30.0),
+    ('T', 600.0),
+    ('T', 400.0),
+    ('R', 30.0),
+    ('R', 30.0),
+    ('R', 30.0),
+    ('T', 500.0),
+    ('T', 700.0),
+    ('R', 20.0),
+    ('R', 40.0),
+    ('R', 30.0),
+    ('T', 400.0),
+    ('T', 600.0),
+    ('R', 30.0),
+    ('R', 30.0),
+    ('R', 30.0),
+];
+
+fn world() -> World {
+    World::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("config/worlds/lab.toml")).unwrap()
+}
+
+fn profile(world: &World, pose: &Pose2, seed: u64, seq: u64, params: &LaserParams) -> Profile {
+    let rig = dsloc_hal::sim::default_rig();
+    let sim = LaserSimParams { seed, ..LaserSimParams::default() };
+    let (on, off) = render_laser(world, &rig.laser, &sim, pose, seq);
+    let frame = LaserFrame { meta: FrameMeta::default(), laser_on: on, laser_off: off };
+    profile_from_frame(&frame, &rig.laser, &params.stripe, &params.triangulation, &params.profile)
+        .unwrap()
+}
+
+struct Trial {
+    dz_err: f64,
+    dtheta_err_deg: f64,
+    overlap: f64,
+    uncertainty: f64,
+    confident: bool,
+}
+
+/// One step of the route under sensor seed `seed`: its TrICP error against the ground truth.
+fn trial(world: &World, start: Pose2, step: (char, f64), seed: u64, params: &LaserParams) -> Trial {
+    let motion = match step {
+        ('T', mm) => Pose2::new(mm, 0.0, 0.0),
+        (_, deg) => Pose2::new(0.0, 0.0, deg.to_radians()),
+    };
+    let end = start.compose(&motion);
+    let prev = profile(world, &start, seed, 0, params);
+    let cur = profile(world, &end, seed, 1, params);
+    // Odometry noise on the guess: 3 % of the distance per axis and 1.5° (a slipping base).
+    let mut rng = Pcg64::seed_from_u64(seed);
+    let dist = motion.z_mm.abs().max(100.0);
+    let guess = Pose2::new(
+        motion.z_mm + rng.random_range(-0.03..0.03) * dist,
+        rng.random_range(-0.03..0.03) * dist,
+        motion.theta_rad + rng.random_range(-1.5f64..1.5).to_radians(),
+    );
+    let model = ModelTree::from_profile(&prev, &params.tricp).unwrap();
+    let est = trimmed_icp(&model, &cur, guess, &params.tricp).unwrap();
+    Trial {
+        dz_err: (est.motion.z_mm - motion.z_mm).abs(),
+        dtheta_err_deg: wrap_angle(est.motion.theta_rad - motion.theta_rad).abs().to_degrees(),
+        overlap: est.overlap_ratio,
+        uncertainty: icp_uncertainty(&params.uncertainty, &est),
+        confident: est.converged && !est.degeneracy.is_degenerate(),
+    }
+}
+
+fn trials(params: &LaserParams, seeds: u64) -> Vec<Trial> {
+    let world = world();
+    let mut out = Vec::new();
+    for seed in 0..seeds {
+        let mut pose = Pose2::default();
+        for step in ROUTE {
+            let t = trial(&world, pose, step, 100 + seed, params);
+            out.push(t);
+            let motion = match step {
+                ('T', mm) => Pose2::new(mm, 0.0, 0.0),
+                (_, deg) => Pose2::new(0.0, 0.0, deg.to_radians()),
+            };
+            pose = pose.compose(&motion);
+        }
+    }
+    out
+}
+
+fn quantile(mut v: Vec<f64>, q: f64) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[((v.len() - 1) as f64 * q).round() as usize]
+}
+
+#[test]
+fn tricp_meets_the_accuracy_targets_along_the_lab_route() {
+    let params = LaserParams::default();
+    let all = trials(&params, 3);
+    let good: Vec<&Trial> = all.iter().filter(|t| t.overlap >= 0.5).collect();
+    let dz: Vec<f64> = good.iter().map(|t| t.dz_err).collect();
+    let th: Vec<f64> = good.iter().map(|t| t.dtheta_err_deg).collect();
+    let (dz50, dz90) = (quantile(dz.clone(), 0.5), quantile(dz, 0.9));
+    let (th50, th90) = (quantile(th.clone(), 0.5), quantile(th, 0.9));
+    println!(
+        "{} of {} trials with overlap >= 0.5: |Tz err| median {dz50:.2} mm p90 {dz90:.2} mm; \
+         |θ err| median {th50:.3}° p90 {th90:.3}°",
+        good.len(),
+        all.len()
+    );
+    assert!(good.len() * 2 >= all.len(), "most route steps overlap by half or more");
+    assert!(dz50 <= 5.0, "median |Tz error| {dz50:.2} mm");
+    assert!(th50 <= 0.3, "median |θ error| {th50:.3}°");
+    // A confident estimate is never far off: the tail the fusion would trust.
+    for t in all.iter().filter(|t| t.confident && t.uncertainty < 1.0) {
+        assert!(
+            t.dz_err < 50.0 && t.dtheta_err_deg < 2.0,
+            "confident but wrong: {:.1} mm {:.2}°",
+            t.dz_err,
+            t.dtheta_err_deg
+        );
+    }
+}
+
+/// Trials grouped by the overlap TrICP found: (band label, trials).
+fn bands(all: &[Trial]) -> Vec<(&'static str, Vec<&Trial>)> {
+    let bands = [("< 0.5", 0.0, 0.5), ("0.5–0.7", 0.5, 0.7), ("≥ 0.7", 0.7, 1.01)];
+    bands
+        .iter()
+        .map(|&(name, lo, hi)| {
+            (name, all.iter().filter(|t| t.overlap >= lo && t.overlap < hi).collect())
+        })
+        .collect()
+}
+
+#[test]
+fn at_partial_overlap_trimming_beats_plain_icp_and_error_rises_as_overlap_falls() {
+    let tricp = LaserParams::default();
+    let mut plain = LaserParams::default();
+    plain.tricp.trimmed = false;
+    let (t_all, p_all) = (trials(&tricp, 3), trials(&plain, 3));
+    // Partial overlap as TrICP measured it, the same trials for plain ICP.
+    let partial: Vec<usize> = (0..t_all.len()).filter(|&i| t_all[i].overlap <= 0.6).collect();
+    let err = |v: &[Trial], i: usize| v[i].dz_err + v[i].dtheta_err_deg * 10.0; // mm + 10 mm/°
+    let t_med = quantile(partial.iter().map(|&i| err(&t_all, i)).collect(), 0.5);
+    let p_med = quantile(partial.iter().map(|&i| err(&p_all, i)).collect(), 0.5);
+    println!(
+        "{} partial-overlap trials: TrICP median {t_med:.2}, plain ICP {p_med:.2} (mm + 10·deg)",
+        partial.len()
+    );
+    println!("overlap band | trials | TrICP |Tz| p50 / p90 mm | θ p50 / p90 ° | U_icp p50");
+    let mut rows = Vec::new();
+    for (name, b) in bands(&t_all) {
+        if b.is_empty() {
+            continue;
+        }
+        let dz: Vec<f64> = b.iter().map(|t| t.dz_err).collect();
+        let th: Vec<f64> = b.iter().map(|t| t.dtheta_err_deg).collect();
+        let u: Vec<f64> = b.iter().map(|t| t.uncertainty).collect();
+        let row = (
+            quantile(dz.clone(), 0.5),
+            quantile(dz, 0.9),
+            quantile(th.clone(), 0.5),
+            quantile(th, 0.9),
+            quantile(u, 0.5),
+        );
+        println!(
+            "{name:>12} | {:>6} | {:.2} / {:.2} | {:.3} / {:.3} | {:.2}",
+            b.len(),
+            row.0,
+            row.1,
+            row.2,
+            row.3,
+            row.4
+        );
+        rows.push(row);
+    }
+    assert!(partial.len() >= 10, "enough partial-overlap trials: {}", partial.len());
+    assert!(t_med * 3.0 <= p_med, "TrICP {t_med:.2} vs plain ICP {p_med:.2}");
+    // Fig. 5's trend: the lowest-overlap band has the largest error tail and uncertainty.
+    let (low, high) = (rows[0], rows[rows.len() - 1]);
+    assert!(low.1 > high.1, "p90 |Tz| error falls with overlap: {low:?} vs {high:?}");
+    // U_icp by Table 1 (L = 200 mm) saturates at 0.2 here: every overlap is longer than L/2
+    // along a 1.7 m profile, so it cannot show the trend yet (issue 3 note).
+}
