@@ -4,10 +4,13 @@
 //! Pure functions over plain parameter structs; no I/O.
 
 pub mod profile;
+mod step;
 pub mod stripe;
 pub mod triangulate;
 pub mod tricp;
 pub mod uncertainty;
+
+pub use step::{laser_step, LaserEvidence, LaserFailure};
 
 use serde::{Deserialize, Serialize};
 

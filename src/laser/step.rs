@@ -1,0 +1,67 @@
+//! One step of the laser path, as the localizer runs it: the current frame's profile, and the
+//! evidence it gives about the last move against the previous profile.
+
+use super::profile::{profile_from_frame, LaserError};
+use super::tricp::{trimmed_icp, IcpEstimate, ModelTree, TricpError};
+use super::uncertainty::icp_uncertainty;
+use super::{LaserParams, Profile};
+use dsloc_hal::{LaserCameraCalibration, LaserFrame, Pose2};
+
+/// Why the laser path has no estimate for a step.
+#[derive(Debug, Clone, thiserror::Error)]
+pub enum LaserFailure {
+    /// The frame gave no usable profile (blank, saturated, no stripe, too few points...).
+    #[error(transparent)]
+    Profile(#[from] LaserError),
+    /// There is no previous profile to match against (the first step).
+    #[error("no previous laser profile to match against")]
+    NoModel,
+    /// Trimmed ICP could not run (too few points, non-finite input, no correspondences).
+    #[error("trimmed ICP: {0}")]
+    Icp(#[from] TricpError),
+}
+
+/// What the laser path hands to the fusion for one move.
+#[derive(Debug, Clone)]
+pub struct LaserEvidence {
+    /// The estimate of the move, or why there is none.
+    pub estimate: Result<IcpEstimate, LaserFailure>,
+    /// U_icp (paper, Table 1); `no_evidence` (1) when there is no estimate, or it did not
+    /// converge, or its geometry leaves a direction unobservable.
+    pub uncertainty: f64,
+}
+
+/// Run the laser path on `frame`: its profile (the model of the next step, when there is one)
+/// and the evidence about the move from the pose of `previous` to this one, starting TrICP
+/// from `guess` (the move's odometry).
+pub fn laser_step(
+    previous: Option<&ModelTree>,
+    frame: &LaserFrame,
+    calib: &LaserCameraCalibration,
+    guess: Pose2,
+    params: &LaserParams,
+) -> (Option<Profile>, LaserEvidence) {
+    let no_evidence = params.uncertainty.no_evidence;
+    let profile = match profile_from_frame(
+        frame,
+        calib,
+        &params.stripe,
+        &params.triangulation,
+        &params.profile,
+    ) {
+        Ok(p) => p,
+        Err(e) => {
+            let evidence = LaserEvidence { estimate: Err(e.into()), uncertainty: no_evidence };
+            return (None, evidence);
+        }
+    };
+    let estimate = match previous {
+        None => Err(LaserFailure::NoModel),
+        Some(model) => trimmed_icp(model, &profile, guess, &params.tricp).map_err(Into::into),
+    };
+    let uncertainty = match &estimate {
+        Ok(est) => icp_uncertainty(&params.uncertainty, est),
+        Err(_) => no_evidence,
+    };
+    (Some(profile), LaserEvidence { estimate, uncertainty })
+}
