@@ -124,15 +124,15 @@ fn known_motions_are_recovered() {
         ("box", synth::diamond_box(), 1.0),
     ];
     for (name, walls, side) in scenes {
-        // The box shows only ≈ 130 points: at σ 2 its rotation is ≈ 0.12° off, at σ 3 ≈ 0.2°.
+        // The box shows only ≈ 130 points: at σ 2 its rotation is ≈ 0.09° off, at σ 3 ≈ 0.2°.
         let sigmas: &[f64] = if name == "box" { &[1.0, 2.0] } else { &[1.0, 3.0] };
         for &sigma in sigmas {
-            let max_rot = if sigma > 1.5 && name == "box" { 0.15 } else { 0.1 };
+            let max_rot = if sigma > 1.5 && name == "box" { 0.12 } else { 0.1 };
             let mut e = trials(&walls, side, sigma, None, &p);
             let (t, r) = report(&format!("{name}, σ {sigma}"), &mut e);
-            assert!(t < 2.0 && r < max_rot, "{name} σ {sigma}: {t} mm {r}°");
+            assert!(t < 1.5 && r < max_rot, "{name} σ {sigma}: {t} mm {r}°");
             // Never a confident pose far off.
-            assert!(e.worst_confident_mm < 40.0, "{name} σ {sigma}: {}", e.worst_confident_mm);
+            assert!(e.worst_confident_mm < 10.0, "{name} σ {sigma}: {}", e.worst_confident_mm);
         }
     }
 }

@@ -4,12 +4,14 @@
 //! Table 1 turns into an uncertainty (see [`super::uncertainty`]).
 
 mod degeneracy;
+mod fit;
 mod model;
 mod solve;
 pub mod synth;
 #[cfg(test)]
 mod tests;
 
+use dsloc_hal::geometry::wrap_angle;
 use dsloc_hal::problems::Problems;
 use dsloc_hal::Pose2;
 use serde::{Deserialize, Serialize};
@@ -18,6 +20,9 @@ pub use model::ModelTree;
 pub use solve::{golden_section_xi, psi};
 
 use super::Profile;
+
+/// The alignment has settled when a step moves no data point by more than this, mm.
+const STEP_TOLERANCE_MM: f64 = 0.01;
 
 /// Parameters of the trimmed ICP (`[laser.tricp]` in the configuration).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -163,7 +168,8 @@ pub struct IcpEstimate {
     pub trimmed_mse_mm2: f64,
     /// Correspondence steps run.
     pub iterations: u32,
-    /// Whether the trimmed MSE settled before `max_iterations`.
+    /// Whether the estimate settled before `max_iterations`: the trimmed MSE changed by less
+    /// than `relative_change`, or a step moved no data point by more than 0.01 mm.
     pub converged: bool,
     /// Number of pairs kept in the last step.
     pub kept_pairs: usize,
@@ -192,27 +198,37 @@ pub fn trimmed_icp(
     if model.len() < needed || pts.len() < needed {
         return Err(TricpError::TooFewPoints { model: model.len(), data: pts.len(), needed });
     }
+    // How far the farthest data point lies from the origin: a rotation moves it the most.
+    let reach = pts.iter().map(|p| p[0].hypot(p[1])).fold(1.0, f64::max);
     let mut work = solve::Workspace::new(pts.len());
     let mut motion = guess;
     let mut prev_e = f64::NAN;
     let mut converged = false;
     let mut iterations = 0;
     let mut step = solve::Step::default();
+    let gate = params.max_correspondence_mm;
     while iterations < params.max_iterations.max(1) {
         iterations += 1;
-        step = work.correspond(model, &pts, motion, params)?;
+        step = work.correspond(model, &pts, motion, gate, params)?;
         let change = (prev_e - step.mse).abs() / prev_e.max(f64::MIN_POSITIVE);
         if step.mse <= 1e-12 || change < params.relative_change {
             converged = true;
             break;
         }
         prev_e = step.mse;
-        motion = work.fit(model, &pts, step.kept, motion, params.point_to_line).unwrap_or(motion);
+        let next = work.fit(model, &pts, motion, params.point_to_line).unwrap_or(motion);
+        let moved = (next.z_mm - motion.z_mm).hypot(next.y_mm - motion.y_mm)
+            + reach * wrap_angle(next.theta_rad - motion.theta_rad).abs();
+        motion = next;
+        if moved < STEP_TOLERANCE_MM {
+            // The pairs would not change: they are the last step's.
+            converged = true;
+            break;
+        }
     }
-    let kept = work.kept_indices(step.kept);
+    let kept = work.kept_indices();
     let overlap_length_mm = solve::overlap_length(&pts, &kept, params.overlap_gap_mm);
-    let (observability, degeneracy) =
-        degeneracy::assess(model, &work, &pts, motion, step.kept, params);
+    let (observability, degeneracy) = degeneracy::assess(model, &work, &pts, motion, params);
     let est = IcpEstimate {
         motion,
         overlap_ratio: step.kept as f64 / pts.len() as f64,

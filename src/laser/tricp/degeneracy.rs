@@ -9,17 +9,16 @@ use super::model::ModelTree;
 use super::solve::Workspace;
 use super::{Degeneracy, TricpParams};
 
-/// (λ_min/λ_max, verdict) for the first `kept` pairs of `work`, data moved by `motion`.
+/// (λ_min/λ_max, verdict) for the kept pairs of `work`, data moved by `motion`.
 pub(super) fn assess(
     model: &ModelTree,
     work: &Workspace,
     pts: &[[f64; 2]],
     motion: Pose2,
-    kept: usize,
     params: &TricpParams,
 ) -> (f64, Degeneracy) {
     let rows: Vec<([f64; 2], [f64; 2])> = work
-        .kept_pairs(kept)
+        .kept_pairs()
         .iter()
         .filter_map(|pr| {
             let n = model.normal(pr.model)?;

@@ -1,11 +1,10 @@
 //! One TrICP step: closest points, the overlap ratio ξ by golden-section search over
-//! ψ(ξ) = e(ξ)/ξ^(1+λ), and the closed-form rigid fit of the kept pairs.
+//! ψ(ξ) = e(ξ)/ξ^(1+λ); the rigid fit of the kept pairs is in [`super::fit`].
 
-use dsloc_hal::Pose2;
-use nalgebra::{Matrix3, Vector3};
-
+use super::fit;
 use super::model::{dist2, ModelTree};
 use super::{TricpError, TricpParams};
+use dsloc_hal::Pose2;
 
 /// Fewest pairs a rigid fit is asked to use.
 const MIN_PAIRS: usize = 3;
@@ -27,172 +26,131 @@ pub(super) struct Step {
     pub kept: usize,
 }
 
+/// A pose's rotation and translation, the sine and cosine taken once.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Rigid {
+    c: f64,
+    s: f64,
+    t: [f64; 2],
+}
+
+impl Rigid {
+    pub fn new(pose: Pose2) -> Self {
+        let (s, c) = pose.theta_rad.sin_cos();
+        Rigid { c, s, t: [pose.z_mm, pose.y_mm] }
+    }
+
+    /// Same as `Pose2::transform_point`.
+    #[inline]
+    pub fn apply(&self, p: [f64; 2]) -> [f64; 2] {
+        [self.t[0] + self.c * p[0] - self.s * p[1], self.t[1] + self.s * p[0] + self.c * p[1]]
+    }
+}
+
 /// Buffers reused across iterations.
 #[derive(Debug)]
 pub(super) struct Workspace {
+    /// Gated pairs, in data order.
     pairs: Vec<Pair>,
+    /// Their squared distances, sorted, as bits (non-negative floats sort as integers).
+    keys: Vec<u64>,
     prefix: Vec<f64>,
+    /// The kept pairs, in data order.
+    kept: Vec<Pair>,
+    /// Scratch for the fit.
+    moved: Vec<[f64; 2]>,
 }
 
 impl Workspace {
     pub fn new(n: usize) -> Self {
-        Workspace { pairs: Vec::with_capacity(n), prefix: Vec::with_capacity(n + 1) }
+        Workspace {
+            pairs: Vec::with_capacity(n),
+            keys: Vec::with_capacity(n),
+            prefix: Vec::with_capacity(n + 1),
+            kept: Vec::with_capacity(n),
+            moved: Vec::with_capacity(n),
+        }
     }
 
-    /// Pair every data point (moved by `motion`) with its closest model point, sort, and keep
-    /// the best ξN pairs.
+    /// Pair every data point (moved by `motion`) with its closest model point within `gate`
+    /// mm, and keep the best ξN pairs.
     pub fn correspond(
         &mut self,
         model: &ModelTree,
         pts: &[[f64; 2]],
         motion: Pose2,
+        gate: f64,
         params: &TricpParams,
     ) -> Result<Step, TricpError> {
-        let gate2 = params.max_correspondence_mm * params.max_correspondence_mm;
+        let gate2 = gate * gate;
+        let r = Rigid::new(motion);
         self.pairs.clear();
+        self.keys.clear();
         for (i, p) in pts.iter().enumerate() {
-            let q = motion.transform_point(*p);
-            if let Some((j, d2)) = model.nearest(&q) {
+            if let Some((j, d2)) = model.nearest(&r.apply(*p)) {
+                // `d2 ≥ 0` (and not NaN, the points being finite), so its bits sort as it does.
                 if d2 <= gate2 {
                     self.pairs.push(Pair { data: i, model: j, d2 });
+                    self.keys.push(d2.to_bits());
                 }
             }
         }
-        if self.pairs.len() < MIN_PAIRS {
+        self.kept.clear();
+        let m = self.pairs.len();
+        if m < MIN_PAIRS {
             return Err(TricpError::NoCorrespondences);
         }
-        self.pairs.sort_unstable_by(|a, b| a.d2.total_cmp(&b.d2));
+        self.keys.sort_unstable();
         self.prefix.clear();
         self.prefix.push(0.0);
         let mut s = 0.0;
-        for p in &self.pairs {
-            s += p.d2;
+        for &d2 in &self.keys {
+            s += f64::from_bits(d2);
             self.prefix.push(s);
         }
         let n = pts.len();
-        let m = self.pairs.len();
         let kept = if params.trimmed {
-            let xi = golden_section_xi(
-                &self.prefix,
-                n,
-                params.xi_min,
-                params.lambda,
-                params.golden_tolerance,
-            );
+            let (lo, lambda, tol) = (params.xi_min, params.lambda, params.golden_tolerance);
+            let xi = golden_section_xi(&self.prefix, n, lo, lambda, tol);
             ((xi * n as f64).round() as usize).clamp(MIN_PAIRS, m)
         } else {
             m
         };
+        // The `kept` smallest: all below the kept-th distance, and enough of its ties.
+        let cut = f64::from_bits(self.keys[kept - 1]);
+        let mut ties = kept - self.keys.partition_point(|&d2| f64::from_bits(d2) < cut);
+        for pr in &self.pairs {
+            if pr.d2 < cut || (pr.d2 == cut && ties > 0) {
+                ties -= usize::from(pr.d2 == cut);
+                self.kept.push(*pr);
+            }
+        }
         Ok(Step { mse: self.prefix[kept] / kept as f64, kept })
     }
 
-    /// The next estimate from the first `kept` pairs, by the configured step.
+    /// The next estimate from the kept pairs, by the configured step.
     pub fn fit(
-        &self,
+        &mut self,
         model: &ModelTree,
         pts: &[[f64; 2]],
-        kept: usize,
         motion: Pose2,
         point_to_line: bool,
     ) -> Option<Pose2> {
         if point_to_line {
-            self.fit_point_to_line(model, pts, kept, motion)
+            fit::point_to_line(model, pts, &self.kept, motion, &mut self.moved)
         } else {
-            self.fit_point_to_point(model, pts, kept)
+            fit::point_to_point(model, pts, &self.kept)
         }
     }
 
-    /// One Gauss-Newton step on point-to-line residuals (point-to-point where the model point
-    /// has no normal): converges in a few iterations where point-to-point ICP crawls along
-    /// walls. Damped slightly, so an unconstrained direction stays where the guess put it.
-    fn fit_point_to_line(
-        &self,
-        model: &ModelTree,
-        pts: &[[f64; 2]],
-        kept: usize,
-        motion: Pose2,
-    ) -> Option<Pose2> {
-        let pairs = self.pairs.get(..kept)?;
-        let mp = model.points();
-        let q: Vec<[f64; 2]> =
-            pairs.iter().map(|pr| motion.transform_point(pts[pr.data])).collect();
-        let k = q.len() as f64;
-        let c = [q.iter().map(|v| v[0]).sum::<f64>() / k, q.iter().map(|v| v[1]).sum::<f64>() / k];
-        let spread2: f64 = q.iter().map(|v| dist2(v, &c)).sum();
-        // Rotation about the centroid, scaled by the spread: well-conditioned normal equations.
-        let ell = (spread2 / k).sqrt().max(1.0);
-        let mut h = Matrix3::zeros();
-        let mut g = Vector3::zeros();
-        let mut row = |j: Vector3<f64>, r: f64| {
-            h += j * j.transpose();
-            g += j * r;
-        };
-        for (pr, qi) in pairs.iter().zip(&q) {
-            let m = mp[pr.model];
-            let (dz, dy) = (qi[0] - c[0], qi[1] - c[1]);
-            match model.normal(pr.model) {
-                Some(n) => {
-                    let r = n[0] * (qi[0] - m[0]) + n[1] * (qi[1] - m[1]);
-                    row(Vector3::new(n[0], n[1], (dz * n[1] - dy * n[0]) / ell), r);
-                }
-                None => {
-                    row(Vector3::new(1.0, 0.0, -dy / ell), qi[0] - m[0]);
-                    row(Vector3::new(0.0, 1.0, dz / ell), qi[1] - m[1]);
-                }
-            }
-        }
-        let damping = 1e-6 * h.trace().max(f64::MIN_POSITIVE);
-        let x = (h + Matrix3::identity() * damping).cholesky()?.solve(&(-g));
-        let dtheta = x[2] / ell;
-        let (s, co) = dtheta.sin_cos();
-        // The step rotates about the centroid; as a motion it rotates about the origin.
-        let t = [x[0] + c[0] - (co * c[0] - s * c[1]), x[1] + c[1] - (s * c[0] + co * c[1])];
-        let next = Pose2::new(t[0], t[1], dtheta).compose(&motion);
-        [next.z_mm, next.y_mm, next.theta_rad].iter().all(|v| v.is_finite()).then_some(next)
-    }
-
-    /// The rigid motion that best maps the first `kept` pairs' data points onto their model
-    /// points (closed-form least squares); `None` if degenerate beyond repair.
-    fn fit_point_to_point(
-        &self,
-        model: &ModelTree,
-        pts: &[[f64; 2]],
-        kept: usize,
-    ) -> Option<Pose2> {
-        let pairs = self.pairs.get(..kept)?;
-        let mp = model.points();
-        let k = pairs.len() as f64;
-        let (mut pz, mut py, mut mz, mut my) = (0.0, 0.0, 0.0, 0.0);
-        for pr in pairs {
-            pz += pts[pr.data][0];
-            py += pts[pr.data][1];
-            mz += mp[pr.model][0];
-            my += mp[pr.model][1];
-        }
-        let (pz, py, mz, my) = (pz / k, py / k, mz / k, my / k);
-        let (mut dot, mut cross) = (0.0, 0.0);
-        for pr in pairs {
-            let (az, ay) = (pts[pr.data][0] - pz, pts[pr.data][1] - py);
-            let (bz, by) = (mp[pr.model][0] - mz, mp[pr.model][1] - my);
-            dot += az * bz + ay * by;
-            cross += az * by - ay * bz;
-        }
-        let theta = cross.atan2(dot);
-        let (s, c) = theta.sin_cos();
-        let est = Pose2::new(mz - (c * pz - s * py), my - (s * pz + c * py), theta);
-        [est.z_mm, est.y_mm, est.theta_rad].iter().all(|v| v.is_finite()).then_some(est)
-    }
-
-    /// The kept pairs (best first).
-    pub fn kept_pairs(&self, kept: usize) -> &[Pair] {
-        self.pairs.get(..kept).unwrap_or(&self.pairs)
+    /// The kept pairs, in data order.
+    pub fn kept_pairs(&self) -> &[Pair] {
+        &self.kept
     }
 
     /// Data indices of the kept pairs, in profile order.
-    pub fn kept_indices(&self, kept: usize) -> Vec<usize> {
-        let mut idx: Vec<usize> = self.kept_pairs(kept).iter().map(|p| p.data).collect();
-        idx.sort_unstable();
-        idx
+    pub fn kept_indices(&self) -> Vec<usize> {
+        self.kept.iter().map(|p| p.data).collect()
     }
 }
 
