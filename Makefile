@@ -52,6 +52,7 @@ fmt:
 
 bench: deps
 	$(CARGO) bench -p dsloc-hal --bench render
+	$(CARGO) bench --bench laser_extract --bench tricp
 
 clean:
 	$(CARGO) clean
