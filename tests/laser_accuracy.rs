@@ -143,16 +143,9 @@ fn tricp_meets_the_accuracy_targets_along_the_lab_route() {
     }
 }
 
-/// Trials grouped by the overlap TrICP found: (band label, trials).
-fn bands(all: &[Trial]) -> Vec<(&'static str, Vec<&Trial>)> {
-    let bands = [("< 0.5", 0.0, 0.5), ("0.5–0.7", 0.5, 0.7), ("≥ 0.7", 0.7, 1.01)];
-    bands
-        .iter()
-        .map(|&(name, lo, hi)| {
-            (name, all.iter().filter(|t| t.overlap >= lo && t.overlap < hi).collect())
-        })
-        .collect()
-}
+/// Bands of the overlap ratio TrICP found: (label, from, below).
+const BANDS: [(&str, f64, f64); 3] =
+    [("< 0.5", 0.0, 0.5), ("0.5–0.7", 0.5, 0.7), ("≥ 0.7", 0.7, 1.01)];
 
 #[test]
 fn at_partial_overlap_trimming_beats_plain_icp_and_error_rises_as_overlap_falls() {
@@ -169,32 +162,27 @@ fn at_partial_overlap_trimming_beats_plain_icp_and_error_rises_as_overlap_falls(
         "{} partial-overlap trials: TrICP median {t_med:.2}, plain ICP {p_med:.2} (mm + 10·deg)",
         partial.len()
     );
-    println!("overlap band | trials | TrICP |Tz| p50 / p90 mm | θ p50 / p90 ° | U_icp p50");
+    println!("overlap band | trials | TrICP |Tz| p50/p90 mm | θ p50/p90 ° | U_icp p50 | plain ICP |Tz| p50/p90 mm | θ p50/p90 °");
     let mut rows = Vec::new();
-    for (name, b) in bands(&t_all) {
-        if b.is_empty() {
+    for (name, lo, hi) in BANDS {
+        let idx: Vec<usize> =
+            (0..t_all.len()).filter(|&i| t_all[i].overlap >= lo && t_all[i].overlap < hi).collect();
+        if idx.is_empty() {
             continue;
         }
-        let dz: Vec<f64> = b.iter().map(|t| t.dz_err).collect();
-        let th: Vec<f64> = b.iter().map(|t| t.dtheta_err_deg).collect();
-        let u: Vec<f64> = b.iter().map(|t| t.uncertainty).collect();
-        let row = (
-            quantile(dz.clone(), 0.5),
-            quantile(dz, 0.9),
-            quantile(th.clone(), 0.5),
-            quantile(th, 0.9),
-            quantile(u, 0.5),
-        );
+        let stats = |v: &[Trial]| {
+            let dz: Vec<f64> = idx.iter().map(|&i| v[i].dz_err).collect();
+            let th: Vec<f64> = idx.iter().map(|&i| v[i].dtheta_err_deg).collect();
+            let u: Vec<f64> = idx.iter().map(|&i| v[i].uncertainty).collect();
+            let q = |x: &Vec<f64>, p| quantile(x.clone(), p);
+            (q(&dz, 0.5), q(&dz, 0.9), q(&th, 0.5), q(&th, 0.9), q(&u, 0.5))
+        };
+        let (t, p) = (stats(&t_all), stats(&p_all));
         println!(
-            "{name:>12} | {:>6} | {:.2} / {:.2} | {:.3} / {:.3} | {:.2}",
-            b.len(),
-            row.0,
-            row.1,
-            row.2,
-            row.3,
-            row.4
+            "{name:>12} | {:>6} | {:.2} / {:.2} | {:.3} / {:.3} | {:.2} | {:.2} / {:.2} | {:.3} / {:.3}",
+            idx.len(), t.0, t.1, t.2, t.3, t.4, p.0, p.1, p.2, p.3
         );
-        rows.push(row);
+        rows.push(t);
     }
     assert!(partial.len() >= 10, "enough partial-overlap trials: {}", partial.len());
     assert!(t_med * 3.0 <= p_med, "TrICP {t_med:.2} vs plain ICP {p_med:.2}");

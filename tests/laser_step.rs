@@ -85,3 +85,41 @@ fn a_non_finite_guess_is_refused_not_used() {
     assert!(matches!(evidence.estimate, Err(LaserFailure::Icp(_))), "{:?}", evidence.estimate);
     assert_eq!(evidence.uncertainty, 1.0);
 }
+
+#[test]
+fn a_single_straight_wall_is_flagged_unobservable_along_it() {
+    let world =
+        World::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("config/worlds/corridor.toml"))
+            .unwrap();
+    let rig = dsloc_hal::sim::default_rig();
+    let params = LaserParams::default();
+    let render = |pose: &Pose2, seq| {
+        let (on, off) = render_laser(&world, &rig.laser, &LaserSimParams::default(), pose, seq);
+        LaserFrame { meta: FrameMeta::default(), laser_on: on, laser_off: off }
+    };
+    let (first, _) = laser_step(
+        None,
+        &render(&Pose2::new(2000.0, 500.0, 0.0), 0),
+        &rig.laser,
+        Pose2::default(),
+        &params,
+    );
+    let model = ModelTree::from_profile(&first.unwrap(), &params.tricp).unwrap();
+    let guess = Pose2::new(320.0, 5.0, 0.01);
+    let (_, evidence) = laser_step(
+        Some(&model),
+        &render(&Pose2::new(2300.0, 500.0, 0.0), 1),
+        &rig.laser,
+        guess,
+        &params,
+    );
+    let est = evidence.estimate.unwrap();
+    let dsloc::laser::tricp::Degeneracy::Unobservable { direction } = est.degeneracy else {
+        panic!("a straight wall must leave the translation along it open: {est:?}")
+    };
+    assert!(
+        direction[0].abs() > 0.9,
+        "unobservable direction {direction:?} is not along the wall"
+    );
+    assert_eq!(evidence.uncertainty, 1.0, "no evidence from a degenerate match");
+}
