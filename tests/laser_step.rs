@@ -117,9 +117,6 @@ fn a_single_straight_wall_is_flagged_unobservable_along_it() {
     let dsloc::laser::tricp::Degeneracy::Unobservable { direction } = est.degeneracy else {
         panic!("a straight wall must leave the translation along it open: {est:?}")
     };
-    assert!(
-        direction[0].abs() > 0.9,
-        "unobservable direction {direction:?} is not along the wall"
-    );
+    assert!(direction[0].abs() > 0.9, "unobservable direction {direction:?} is not along the wall");
     assert_eq!(evidence.uncertainty, 1.0, "no evidence from a degenerate match");
 }
