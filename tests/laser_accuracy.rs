@@ -192,3 +192,69 @@ fn at_partial_overlap_trimming_beats_plain_icp_and_error_rises_as_overlap_falls(
     // U_icp by Table 1 (L = 200 mm) saturates at 0.2 here: every overlap is longer than L/2
     // along a 1.7 m profile, so it cannot show the trend yet (issue 3 note).
 }
+
+/// Fig. 5 of the paper: shrink the current profile to a window around its middle, so that
+/// fewer of its points overlap the previous one, and watch error and U_icp.
+#[test]
+fn error_and_uncertainty_rise_as_the_overlap_shrinks() {
+    let world = world();
+    let params = LaserParams::default();
+    let shares = [1.0, 0.5, 0.25, 0.12, 0.06];
+    let mut rows = vec![Vec::new(); shares.len()];
+    for seed in 0..3u64 {
+        let mut pose = Pose2::default();
+        for step in ROUTE {
+            let motion = match step {
+                ('T', mm) => Pose2::new(mm, 0.0, 0.0),
+                (_, deg) => Pose2::new(0.0, 0.0, deg.to_radians()),
+            };
+            let end = pose.compose(&motion);
+            let prev = profile(&world, &pose, 200 + seed, 0, &params);
+            let cur = profile(&world, &end, 200 + seed, 1, &params);
+            let model = ModelTree::from_profile(&prev, &params.tricp).unwrap();
+            let guess = Pose2::new(motion.z_mm * 1.02, 8.0, motion.theta_rad + 0.015);
+            for (k, share) in shares.iter().enumerate() {
+                let n = cur.points.len();
+                let keep = ((n as f64 * share) as usize).max(1);
+                let from = (n - keep) / 2;
+                let mut window = cur.clone();
+                window.points = cur.points[from..from + keep].to_vec();
+                // Corners seen in the window only.
+                let (lo, hi) = (window.points[0], window.points[keep - 1]);
+                let bearing = |z: f64, y: f64| y.atan2(z);
+                let (b0, b1) = (bearing(lo.z_mm, lo.y_mm), bearing(hi.z_mm, hi.y_mm));
+                let (bmin, bmax) = (b0.min(b1), b0.max(b1));
+                window.corners.retain(|c| (bmin..=bmax).contains(&bearing(c.z_mm, c.y_mm)));
+                let (err, u) = match trimmed_icp(&model, &window, guess, &params.tricp) {
+                    Ok(est) => (
+                        (est.motion.z_mm - motion.z_mm).abs()
+                            + wrap_angle(est.motion.theta_rad - motion.theta_rad)
+                                .abs()
+                                .to_degrees()
+                                * 10.0,
+                        icp_uncertainty(&params.uncertainty, &est),
+                    ),
+                    Err(_) => (f64::NAN, params.uncertainty.no_evidence),
+                };
+                rows[k].push((err, u));
+            }
+            pose = end;
+        }
+    }
+    println!("share of profile | error p50 (mm + 10·deg) | mean U_icp | failures");
+    let mut summary = Vec::new();
+    for (share, row) in shares.iter().zip(&rows) {
+        let ok: Vec<f64> = row.iter().map(|r| r.0).filter(|e| e.is_finite()).collect();
+        let failures = row.len() - ok.len();
+        let err = if ok.is_empty() { f64::INFINITY } else { quantile(ok, 0.5) };
+        let u = row.iter().map(|r| r.1).sum::<f64>() / row.len() as f64;
+        println!("{share:>16} | {err:>8.2} | {u:.2} | {failures}");
+        summary.push((err, u));
+    }
+    let (full, least) = (summary[0], summary[summary.len() - 1]);
+    assert!(least.0 > full.0, "error rises as the overlap shrinks: {summary:?}");
+    assert!(least.1 > full.1 + 0.2, "U_icp rises as the overlap shrinks: {summary:?}");
+    for w in summary.windows(2) {
+        assert!(w[1].1 >= w[0].1 - 0.02, "U_icp never falls as the overlap shrinks: {summary:?}");
+    }
+}
