@@ -30,8 +30,9 @@ build: deps
 # Poses of the lab route (config/worlds/lab.toml): Z,Y,THETA in mm, mm, degrees.
 ROUTE_POSES := 0,0,0 700,0,0 1200,0,60 1200,600,90 1200,1000,180 500,1000,180 0,1000,270
 
-# The main job. At this stage: check the configuration, then render the simulated lab at the
-# poses of its route (laser frame, stereo pair, top view per pose).
+# The main job. At this stage: check the configuration, render the simulated lab at the poses
+# of its route (laser frame, stereo pair, top view per pose), then drive the route and run the
+# laser path after every move.
 run: build
 	./target/release/dsloc check-config --config config/dsloc.toml
 	@i=0; for pose in $(ROUTE_POSES); do \
@@ -39,6 +40,7 @@ run: build
 	    --out $(OUT)/render/pose$$i || exit 1; i=$$((i+1)); \
 	done
 	@echo "dsloc: renders written under $(OUT)/render/"
+	./target/release/dsloc sim route --config config/dsloc.toml --speedup 10
 
 test: deps
 	$(CARGO) test --workspace

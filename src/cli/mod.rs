@@ -4,6 +4,7 @@
 mod check_config;
 mod probe;
 mod render;
+mod route;
 
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
@@ -38,6 +39,9 @@ enum Command {
 enum SimCommand {
     /// Render the laser frame, the stereo pair and a top view of the world at a pose, as PNG.
     Render(render::RenderArgs),
+    /// Drive the simulated robot along step-wise moves, run the laser path after each and
+    /// print its error against the ground truth.
+    Route(route::RouteArgs),
 }
 
 /// Parse the arguments, run the command, report failure on stderr.
@@ -48,6 +52,7 @@ pub fn main() -> ExitCode {
         Command::CheckConfig { config } => check_config::run(&config),
         Command::Probe => probe::run(),
         Command::Sim { command: SimCommand::Render(args) } => render::run(&args),
+        Command::Sim { command: SimCommand::Route(args) } => route::run(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
