@@ -5,7 +5,7 @@
 use crate::config::{Backend, Config};
 use crate::devices;
 use crate::laser::tricp::ModelTree;
-use crate::laser::{laser_step, LaserFailure};
+use crate::laser::laser_step;
 use anyhow::{bail, Context};
 use dsloc_hal::geometry::wrap_angle;
 use dsloc_hal::{LaserLineCamera, Move, Pose2, WheelController};
@@ -105,9 +105,8 @@ pub(super) fn run(args: &RouteArgs) -> anyhow::Result<()> {
                 deg(odo.dtheta_rad)
             ),
         }
-        if profile.is_some() || !matches!(evidence.estimate, Err(LaserFailure::Profile(_))) {
-            model_profile = profile;
-        }
+        // A failed frame leaves no model: the next move's odometry would not span two moves.
+        model_profile = profile;
     }
     let end = truth.get();
     println!(
