@@ -4,8 +4,8 @@
 
 use crate::config::{Backend, Config};
 use crate::devices;
-use crate::laser::tricp::ModelTree;
 use crate::laser::laser_step;
+use crate::laser::tricp::ModelTree;
 use anyhow::{bail, Context};
 use dsloc_hal::geometry::wrap_angle;
 use dsloc_hal::{LaserLineCamera, Move, Pose2, WheelController};
