@@ -5,6 +5,7 @@
 //! used from tests and from a diagnostic command alike.
 
 use crate::camera::{LaserLineCamera, StereoCamera};
+use crate::error::CameraError;
 use crate::frame::FrameMeta;
 use crate::image::GrayImage;
 use crate::wheel::{Move, WheelController, WheelState};
@@ -50,6 +51,28 @@ fn check_size(
     Ok(())
 }
 
+/// The shared part of the camera checks: a non-empty name, `frames` captures that succeed and
+/// pass `check`, consecutive sequence numbers and monotonic stamps.
+fn captures<F>(
+    name: &str,
+    frames: usize,
+    mut capture: impl FnMut() -> Result<F, CameraError>,
+    meta: impl Fn(&F) -> FrameMeta,
+    check: impl Fn(&F) -> Result<(), Violation>,
+) -> Result<(), Violation> {
+    if name.is_empty() {
+        return fail("(unnamed)", "name() is empty");
+    }
+    let mut prev = None;
+    for i in 0..frames {
+        let f = capture().or_else(|e| fail(name, format!("capture {i}: {e}")))?;
+        check(&f)?;
+        check_meta(name, prev, meta(&f))?;
+        prev = Some(meta(&f));
+    }
+    Ok(())
+}
+
 /// Capture `frames` laser frames: sizes as expected, laser-off frames (when present) the same
 /// size, sequence numbers consecutive, stamps monotonic.
 pub fn laser_camera(
@@ -58,20 +81,19 @@ pub fn laser_camera(
     size: (u32, u32),
 ) -> Result<(), Violation> {
     let name = cam.name().to_string();
-    if name.is_empty() {
-        return fail("(unnamed)", "name() is empty");
-    }
-    let mut prev = None;
-    for i in 0..frames {
-        let f = cam.capture().or_else(|e| fail(&name, format!("capture {i}: {e}")))?;
-        check_size(&name, "laser-on frame", &f.laser_on, size)?;
-        if let Some(off) = &f.laser_off {
-            check_size(&name, "laser-off frame", off, size)?;
-        }
-        check_meta(&name, prev, f.meta)?;
-        prev = Some(f.meta);
-    }
-    Ok(())
+    captures(
+        &name,
+        frames,
+        || cam.capture(),
+        |f| f.meta,
+        |f| {
+            check_size(&name, "laser-on frame", &f.laser_on, size)?;
+            match &f.laser_off {
+                Some(off) => check_size(&name, "laser-off frame", off, size),
+                None => Ok(()),
+            }
+        },
+    )
 }
 
 /// Capture `frames` stereo pairs: both images of the expected size, consecutive sequence
@@ -83,22 +105,21 @@ pub fn stereo_camera(
     max_skew: Duration,
 ) -> Result<(), Violation> {
     let name = cam.name().to_string();
-    if name.is_empty() {
-        return fail("(unnamed)", "name() is empty");
-    }
-    let mut prev = None;
-    for i in 0..frames {
-        let f = cam.capture().or_else(|e| fail(&name, format!("capture {i}: {e}")))?;
-        check_size(&name, "left image", &f.left, size)?;
-        check_size(&name, "right image", &f.right, size)?;
-        check_meta(&name, prev, f.meta)?;
-        let skew = f.meta.stamp.0.abs_diff(f.right_stamp.0);
-        if u128::from(skew) > max_skew.as_nanos() {
-            return fail(&name, format!("left and right exposures {skew} ns apart"));
-        }
-        prev = Some(f.meta);
-    }
-    Ok(())
+    captures(
+        &name,
+        frames,
+        || cam.capture(),
+        |f| f.meta,
+        |f| {
+            check_size(&name, "left image", &f.left, size)?;
+            check_size(&name, "right image", &f.right, size)?;
+            let skew = f.meta.stamp.0.abs_diff(f.right_stamp.0);
+            if u128::from(skew) > max_skew.as_nanos() {
+                return fail(&name, format!("left and right exposures {skew} ns apart"));
+            }
+            Ok(())
+        },
+    )
 }
 
 /// Drive one short translation and one rotation: status idle before and after, heartbeat and
