@@ -27,6 +27,7 @@ pub struct Config {
     pub sim: SimConfig,
     pub calibration: CalibrationConfig,
     pub laser: crate::laser::LaserParams,
+    pub vision: crate::vision::VisionParams,
     /// Where the file was read from; relative paths inside it are relative to its folder.
     #[serde(skip)]
     pub source: Option<PathBuf>,

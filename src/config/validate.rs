@@ -26,6 +26,7 @@ pub(super) fn validate(c: &Config) -> Vec<Problem> {
     p.extend(l.tricp.validate("laser.tricp"));
     p.extend(l.uncertainty.validate("laser.uncertainty"));
     stereo(&mut p, "calibration.stereo", &c.calibration.stereo);
+    p.extend(c.vision.validate("vision"));
 
     if d.backend == Backend::Linux {
         let sizes = [

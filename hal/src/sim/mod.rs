@@ -14,6 +14,7 @@ mod texcache;
 pub mod texture;
 pub mod topview;
 pub mod truth;
+pub mod unrectified;
 pub mod world;
 mod world_check;
 
