@@ -6,5 +6,7 @@
 
 pub mod cli;
 pub mod config;
+pub mod dataset;
 pub mod devices;
 pub mod laser;
+pub mod vision;

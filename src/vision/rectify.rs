@@ -65,7 +65,8 @@ impl RectifiedRig {
     /// `None` for a non-positive disparity.
     pub fn triangulate(&self, u_left: f64, v: f64, u_right: f64) -> Option<Vector3<f64>> {
         let disparity = u_left - u_right - (self.cx_left - self.cx_right);
-        if !(disparity > 0.0) {
+        // NaN fails this too.
+        if disparity.is_nan() || disparity <= 0.0 {
             return None;
         }
         let z = self.f * self.baseline_mm / disparity;
@@ -129,7 +130,10 @@ pub enum Side {
 
 impl Rectifier {
     /// Check `calib` and compute the rectification and its maps (once).
-    pub fn new(calib: &StereoCalibration, params: &RectifyParams) -> Result<Self, CalibrationError> {
+    pub fn new(
+        calib: &StereoCalibration,
+        params: &RectifyParams,
+    ) -> Result<Self, CalibrationError> {
         check(calib)?;
         if calib.rectified {
             return Ok(Rectifier { rig: rectified_rig(calib), maps: None });
@@ -174,7 +178,8 @@ impl Rectifier {
             Some(&mut roi2),
         )
         .map_err(cv("stereoRectify"))?;
-        let at = |m: &Mat, i: i32, j: i32| m.at_2d::<f64>(i, j).copied().map_err(cv("stereoRectify"));
+        let at =
+            |m: &Mat, i: i32, j: i32| m.at_2d::<f64>(i, j).copied().map_err(cv("stereoRectify"));
         let f = at(&p1, 0, 0)?;
         let baseline_mm = -at(&p2, 0, 3)? / at(&p2, 0, 0)?;
         let mut r1n = Matrix3::zeros();
@@ -184,7 +189,8 @@ impl Rectifier {
             }
         }
         // X_rect = R1 · X_left, so robot ← rect = robot ← left · R1ᵀ.
-        let rect_to_left = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix(&r1n.transpose()));
+        let rect_to_left =
+            UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix(&r1n.transpose()));
         let robot_from_left = calib.left_mount.robot_from_camera();
         let rig = RectifiedRig {
             width: calib.left.width,
@@ -194,7 +200,8 @@ impl Rectifier {
             cx_right: at(&p2, 0, 2)?,
             cy: at(&p1, 1, 2)?,
             baseline_mm,
-            robot_from_rectified: robot_from_left * Isometry3::from_parts(Default::default(), rect_to_left),
+            robot_from_rectified: robot_from_left
+                * Isometry3::from_parts(Default::default(), rect_to_left),
         };
         if !(f.is_finite() && f > 0.0 && baseline_mm.is_finite() && baseline_mm > 0.0) {
             let key = "calibration.stereo.translation_right_from_left_mm".to_string();

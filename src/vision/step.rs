@@ -42,25 +42,42 @@ pub struct VisionEvidence {
 }
 
 /// SIFT on one camera's image, rectified first when the calibration needs it.
-fn features(rectifier: &Rectifier, side: Side, image: &GrayImage, params: &VisionParams) -> Result<Features, VisionFailure> {
-    let cv = |operation| move |e: opencv::Error| VisionFailure::OpenCv { operation, message: e.message };
+fn features(
+    rectifier: &Rectifier,
+    side: Side,
+    image: &GrayImage,
+    params: &VisionParams,
+) -> Result<Features, VisionFailure> {
+    let cv =
+        |operation| move |e: opencv::Error| VisionFailure::OpenCv { operation, message: e.message };
     let mat = rectifier.rectify(side, image).map_err(cv("remap"))?;
     detect(&mat, &params.sift).map_err(cv("SIFT"))
 }
 
 /// The stereo view of one pair: both images rectified and SIFT'ed in parallel, then matched.
-pub fn stereo_view(frame: &StereoFrame, rectifier: &Rectifier, params: &VisionParams) -> Result<StereoView, VisionFailure> {
+pub fn stereo_view(
+    frame: &StereoFrame,
+    rectifier: &Rectifier,
+    params: &VisionParams,
+) -> Result<StereoView, VisionFailure> {
     let rig = rectifier.rig();
     let size = |i: &GrayImage| (i.width(), i.height());
     let expected = (rig.width, rig.height);
     if size(&frame.left) != expected || size(&frame.right) != expected {
-        return Err(VisionFailure::ImageSize { left: size(&frame.left), right: size(&frame.right), expected });
+        return Err(VisionFailure::ImageSize {
+            left: size(&frame.left),
+            right: size(&frame.right),
+            expected,
+        });
     }
     let (left, right) = std::thread::scope(|s| {
         let right = s.spawn(|| features(rectifier, Side::Right, &frame.right, params));
         let left = features(rectifier, Side::Left, &frame.left, params);
         let right = right.join().unwrap_or_else(|_| {
-            Err(VisionFailure::OpenCv { operation: "SIFT", message: "the right image's thread panicked".into() })
+            Err(VisionFailure::OpenCv {
+                operation: "SIFT",
+                message: "the right image's thread panicked".into(),
+            })
         });
         (left, right)
     });
@@ -94,8 +111,14 @@ pub fn vision_step(
         None => Err(VisionFailure::NoPreviousView),
         Some(prev) => {
             let matches = match_views(prev, &view, guess, rectifier.rig(), &params.tracking);
-            estimate_motion(&prev.landmarks, &view.landmarks, &matches, rectifier.rig(), &params.egomotion)
-                .map_err(VisionFailure::from)
+            estimate_motion(
+                &prev.landmarks,
+                &view.landmarks,
+                &matches,
+                rectifier.rig(),
+                &params.egomotion,
+            )
+            .map_err(VisionFailure::from)
         }
     };
     let uncertainty = match &estimate {

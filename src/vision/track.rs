@@ -109,7 +109,8 @@ impl Grid {
         let rows = ((max_v / cell) as usize + 1).min(4096);
         let mut cells = vec![Vec::new(); cols * rows];
         for (j, l) in view.landmarks.iter().enumerate() {
-            if let Some(c) = cells.get_mut(Self::index(cell, cols, rows, l.left_px[0], l.left_px[1]))
+            if let Some(c) =
+                cells.get_mut(Self::index(cell, cols, rows, l.left_px[0], l.left_px[1]))
             {
                 c.push(j);
             }

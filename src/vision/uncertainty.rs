@@ -77,10 +77,8 @@ mod tests {
     #[test]
     fn table_2_as_the_paper_has_it() {
         let t = SiftUncertaintyTable::default();
-        let u: Vec<f64> = [0, 3, 4, 7, 8, 12, 13, 17, 18, 22, 23, 500]
-            .iter()
-            .map(|&n| t.for_count(n))
-            .collect();
+        let u: Vec<f64> =
+            [0, 3, 4, 7, 8, 12, 13, 17, 18, 22, 23, 500].iter().map(|&n| t.for_count(n)).collect();
         assert_eq!(u, [0.9, 0.9, 0.8, 0.8, 0.6, 0.6, 0.5, 0.5, 0.4, 0.4, 0.2, 0.2]);
         assert!(t.validate("vision.uncertainty").is_empty());
     }

@@ -21,26 +21,52 @@ fn rig() -> RectifiedRig {
 }
 
 /// A landmark seen at `p` (robot frame), its pixels disturbed by `sigma_px`.
-fn observe(rig: &RectifiedRig, p: &Vector3<f64>, sigma_px: f64, rng: &mut impl Rng) -> Option<Landmark> {
+fn observe(
+    rig: &RectifiedRig,
+    p: &Vector3<f64>,
+    sigma_px: f64,
+    rng: &mut impl Rng,
+) -> Option<Landmark> {
     let [u, v, ur] = rig.project(p)?;
     let n = Normal::new(0.0, sigma_px).ok()?;
-    let (u, v, vr, ur) = (u + n.sample(rng), v + n.sample(rng), v + n.sample(rng), ur + n.sample(rng));
+    let (u, v, vr, ur) =
+        (u + n.sample(rng), v + n.sample(rng), v + n.sample(rng), ur + n.sample(rng));
     let inside = |x: f64, lim: u32| (0.0..f64::from(lim)).contains(&x);
     if !(inside(u, rig.width) && inside(ur, rig.width) && inside(v, rig.height)) {
         return None;
     }
     let position_mm = rig.triangulate(u, 0.5 * (v + vr), ur)?;
-    Some(Landmark { left_px: [u, v], right_px: [ur, vr], position_mm, descriptor: [0.0; 128], size: 4.0 })
+    Some(Landmark {
+        left_px: [u, v],
+        right_px: [ur, vr],
+        position_mm,
+        descriptor: [0.0; 128],
+        size: 4.0,
+    })
 }
 
 /// `n` scene points seen from both poses; then `outliers` wrong matches.
-fn scene(motion: Pose2, n: usize, outliers: usize, seed: u64) -> (Vec<Landmark>, Vec<Landmark>, Vec<ViewMatch>) {
+fn scene(
+    motion: Pose2,
+    n: usize,
+    outliers: usize,
+    seed: u64,
+) -> (Vec<Landmark>, Vec<Landmark>, Vec<ViewMatch>) {
     let rig = rig();
     let mut rng = rand_pcg::Pcg64::seed_from_u64(seed);
     let (mut prev, mut cur, mut matches) = (Vec::new(), Vec::new(), Vec::new());
     while matches.len() < n {
-        let p = Vector3::new(rng.random_range(800.0..4000.0), rng.random_range(-2500.0..2500.0), rng.random_range(0.0..2400.0));
-        let (Some(a), Some(b)) = (observe(&rig, &p, 0.2, &mut rng), observe(&rig, &move_point(&motion, &p), 0.2, &mut rng)) else { continue };
+        let p = Vector3::new(
+            rng.random_range(800.0..4000.0),
+            rng.random_range(-2500.0..2500.0),
+            rng.random_range(0.0..2400.0),
+        );
+        let (Some(a), Some(b)) = (
+            observe(&rig, &p, 0.2, &mut rng),
+            observe(&rig, &move_point(&motion, &p), 0.2, &mut rng),
+        ) else {
+            continue;
+        };
         matches.push(ViewMatch { previous: prev.len(), current: cur.len() });
         prev.push(a);
         cur.push(b);
@@ -109,7 +135,8 @@ fn too_few_matches_and_no_consensus_are_typed() {
     let one = estimate_motion(&prev, &cur, &matches[..1], &rig(), &params);
     assert_eq!(one, Err(EgomotionError::TooFewMatches { matched: 1 }));
     // Every match wrong: a cyclic shift of the correspondences.
-    let wrong: Vec<ViewMatch> = (0..30).map(|i| ViewMatch { previous: i, current: (i + 7) % 30 }).collect();
+    let wrong: Vec<ViewMatch> =
+        (0..30).map(|i| ViewMatch { previous: i, current: (i + 7) % 30 }).collect();
     match estimate_motion(&prev, &cur, &wrong, &rig(), &params) {
         Err(EgomotionError::TooFewInliers { matched: 30, inliers, .. }) => assert!(inliers < 3),
         other => panic!("expected too few inliers, got {other:?}"),

@@ -1,0 +1,8 @@
+//! Recorded datasets on disk, read into the types the cameras deliver, so the perception code
+//! can run on real images without the robot.
+//!
+//! [`euroc`] reads the stereo cameras of the EuRoC MAV / ASL folder format.
+
+pub mod euroc;
+
+pub use euroc::{write_folder, write_sensor_yaml, EurocError, EurocPair, EurocStereo};
