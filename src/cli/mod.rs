@@ -5,6 +5,7 @@ mod check_config;
 mod probe;
 mod render;
 mod route;
+mod vision;
 
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
@@ -33,6 +34,18 @@ enum Command {
         #[command(subcommand)]
         command: SimCommand,
     },
+    /// The vision path on recorded data.
+    Vision {
+        #[command(subcommand)]
+        command: VisionCommand,
+    },
+}
+
+#[derive(Debug, Subcommand)]
+enum VisionCommand {
+    /// Run the vision path over a EuRoC / ASL stereo folder (mav0/cam0, mav0/cam1): print each
+    /// pair's landmarks and the motion since the previous pair.
+    Euroc(vision::EurocArgs),
 }
 
 #[derive(Debug, Subcommand)]
@@ -53,6 +66,7 @@ pub fn main() -> ExitCode {
         Command::Probe => probe::run(),
         Command::Sim { command: SimCommand::Render(args) } => render::run(&args),
         Command::Sim { command: SimCommand::Route(args) } => route::run(&args),
+        Command::Vision { command: VisionCommand::Euroc(args) } => vision::run(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

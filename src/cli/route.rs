@@ -1,14 +1,16 @@
 //! `dsloc sim route`: drive the simulated robot along a route of step-wise moves through the
 //! same devices the daemon opens (simulated cameras, the real serial driver on the simulated
-//! controller's pty), run the laser path after every move, and compare with the ground truth.
+//! controller's pty), run the laser and the vision paths after every move, and compare their
+//! estimates with the ground truth.
 
 use crate::config::{Backend, Config};
 use crate::devices;
 use crate::laser::laser_step;
 use crate::laser::tricp::ModelTree;
+use crate::vision::{vision_step, Rectifier};
 use anyhow::{bail, Context};
 use dsloc_hal::geometry::wrap_angle;
-use dsloc_hal::{LaserLineCamera, Move, Pose2, WheelController};
+use dsloc_hal::{LaserLineCamera, Move, Pose2, StereoCamera, WheelController};
 use std::path::PathBuf;
 use std::time::Duration;
 
@@ -59,64 +61,108 @@ pub(super) fn run(args: &RouteArgs) -> anyhow::Result<()> {
     let mut d = devices::open(&config)?;
     let truth = d.sim.as_ref().map(|s| s.truth.clone()).context("the simulator is not running")?;
     let (calib, params) = (&config.calibration.laser, &config.laser);
+    let rectifier = Rectifier::new(&config.calibration.stereo, &config.vision.rectify)
+        .context("calibration.stereo")?;
 
     let frame = d.laser.capture()?;
     let (mut model_profile, _) = laser_step(None, &frame, calib, Pose2::default(), params);
-    println!("step | move      | odometry Tz mm θ°  | TrICP Tz mm θ°     | error Tz mm θ° | U_icp");
-    let (mut sum_dz, mut sum_dth, mut n) = (0.0, 0.0, 0);
+    let pair = d.stereo.capture()?;
+    let (mut model_view, _) =
+        vision_step(None, &pair, &rectifier, Pose2::default(), &config.vision);
+    println!(
+        "step | move  | odometry Tz mm θ° | TrICP Tz mm θ°    error mm °     U    | SIFT Tz mm θ°     error mm °     inl   U"
+    );
+    let mut laser_errors = Errors::default();
+    let mut vision_errors = Errors::default();
     for (k, mv) in moves.iter().enumerate() {
         let before = truth.get();
         let odo = d.wheel.execute(*mv, Duration::from_secs(30))?;
         let moved = before.between(&truth.get());
         let guess = Pose2::new(odo.dz_mm, odo.dy_mm, odo.dtheta_rad);
         let frame = d.laser.capture()?;
+        let pair = d.stereo.capture()?;
         let model = match &model_profile {
             Some(p) => ModelTree::from_profile(p, &params.tricp).ok(),
             None => None,
         };
-        let (profile, evidence) = laser_step(model.as_ref(), &frame, calib, guess, params);
+        let (profile, laser) = laser_step(model.as_ref(), &frame, calib, guess, params);
+        let (view, vision) =
+            vision_step(model_view.as_ref(), &pair, &rectifier, guess, &config.vision);
         let label = match mv {
             Move::Translate { mm } => format!("T{mm:.0}"),
             Move::Rotate { rad } => format!("R{:.0}", rad.to_degrees()),
         };
-        let deg = |r: f64| r.to_degrees();
-        match &evidence.estimate {
+        let laser_cell = match &laser.estimate {
             Ok(est) => {
-                let (dz, dth) = (
-                    est.motion.z_mm - moved.z_mm,
-                    deg(wrap_angle(est.motion.theta_rad - moved.theta_rad)),
-                );
-                println!(
-                    "{k:>4} | {label:<9} | {:>8.1} {:>7.2} | {:>8.1} {:>7.2}{} | {dz:>6.2} {dth:>6.3} | {:.2}",
-                    odo.dz_mm,
-                    deg(odo.dtheta_rad),
-                    est.motion.z_mm,
-                    deg(est.motion.theta_rad),
-                    if est.degeneracy.is_degenerate() { "!" } else { " " },
-                    evidence.uncertainty
-                );
-                sum_dz += dz.abs();
-                sum_dth += dth.abs();
-                n += 1;
+                let flag = if est.degeneracy.is_degenerate() { "!" } else { " " };
+                let cell = laser_errors.cell(&est.motion, &moved);
+                format!("{cell}{flag} {:.2}", laser.uncertainty)
             }
-            Err(e) => println!(
-                "{k:>4} | {label:<9} | {:>8.1} {:>7.2} | no estimate: {e}",
-                odo.dz_mm,
-                deg(odo.dtheta_rad)
-            ),
-        }
+            Err(e) => format!("{:<38}", short(&e.to_string())),
+        };
+        let vision_cell = match &vision.estimate {
+            Ok(est) => {
+                let cell = vision_errors.cell(&est.motion, &moved);
+                format!("{cell} {:>4} {:.2}", est.inliers, vision.uncertainty)
+            }
+            Err(e) => short(&e.to_string()),
+        };
+        println!(
+            "{k:>4} | {label:<5} | {:>7.1} {:>7.2}  | {laser_cell} | {vision_cell}",
+            odo.dz_mm,
+            odo.dtheta_rad.to_degrees(),
+        );
         // A failed frame leaves no model: the next move's odometry would not span two moves.
         model_profile = profile;
+        model_view = view;
     }
+    laser_errors.summary("TrICP", moves.len());
+    vision_errors.summary("SIFT", moves.len());
     let end = truth.get();
     println!(
-        "{n} of {} steps estimated; mean |error| {:.2} mm, {:.3}°; true end pose Z {:.0} mm, Y {:.0} mm, θ {:.1}°",
-        moves.len(),
-        sum_dz / n.max(1) as f64,
-        sum_dth / n.max(1) as f64,
+        "true end pose Z {:.0} mm, Y {:.0} mm, θ {:.1}°",
         end.z_mm,
         end.y_mm,
         end.theta_rad.to_degrees()
     );
     Ok(())
+}
+
+/// Estimates against the ground truth, summed for the summary line.
+#[derive(Default)]
+struct Errors {
+    sum_dz: f64,
+    sum_dth: f64,
+    n: usize,
+}
+
+impl Errors {
+    /// `Tz θ  error-Tz error-θ` of an estimate of the move `truth`.
+    fn cell(&mut self, est: &Pose2, truth: &Pose2) -> String {
+        let dz = est.z_mm - truth.z_mm;
+        let dth = wrap_angle(est.theta_rad - truth.theta_rad).to_degrees();
+        self.sum_dz += dz.abs();
+        self.sum_dth += dth.abs();
+        self.n += 1;
+        format!("{:>7.1} {:>7.2}  {dz:>6.2} {dth:>6.3}", est.z_mm, est.theta_rad.to_degrees())
+    }
+
+    fn summary(&self, name: &str, steps: usize) {
+        let n = self.n.max(1) as f64;
+        println!(
+            "{name}: {} of {steps} steps estimated; mean |error| {:.2} mm, {:.3}°",
+            self.n,
+            self.sum_dz / n,
+            self.sum_dth / n
+        );
+    }
+}
+
+/// A failure message cut to fit a table cell.
+fn short(s: &str) -> String {
+    let mut out: String = s.chars().take(37).collect();
+    if s.chars().count() > 37 {
+        out.push('…');
+    }
+    format!("no estimate: {out}")
 }

@@ -50,6 +50,17 @@ pub struct StereoView {
     /// SIFT keypoints found in the left and right images.
     pub left_features: usize,
     pub right_features: usize,
+    /// Where the time went.
+    pub timing: ViewTiming,
+}
+
+/// Time spent on one view.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct ViewTiming {
+    /// Rectification and SIFT, the two images in parallel (wall time).
+    pub features: std::time::Duration,
+    /// Stereo matching and triangulation.
+    pub stereo: std::time::Duration,
 }
 
 /// Parameters of the vision path (`[vision]` in the configuration).

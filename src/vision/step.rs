@@ -6,8 +6,9 @@ use super::landmarks::stereo_landmarks;
 use super::rectify::{Rectifier, Side};
 use super::sift::{detect, Features};
 use super::track::match_views;
-use super::{StereoView, VisionParams};
+use super::{StereoView, ViewTiming, VisionParams};
 use dsloc_hal::{GrayImage, Pose2, StereoFrame};
+use std::time::{Duration, Instant};
 
 /// Why the vision path has no estimate for a step.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -39,6 +40,8 @@ pub struct VisionEvidence {
     pub estimate: Result<SiftEstimate, VisionFailure>,
     /// U_sift (paper, Table 2); `no_evidence` (1) when there is no estimate.
     pub uncertainty: f64,
+    /// Time spent matching the views and estimating the motion.
+    pub motion_time: Duration,
 }
 
 /// SIFT on one camera's image, rectified first when the calibration needs it.
@@ -70,6 +73,7 @@ pub fn stereo_view(
             expected,
         });
     }
+    let start = Instant::now();
     let (left, right) = std::thread::scope(|s| {
         let right = s.spawn(|| features(rectifier, Side::Right, &frame.right, params));
         let left = features(rectifier, Side::Left, &frame.left, params);
@@ -85,11 +89,13 @@ pub fn stereo_view(
     if left.is_empty() || right.is_empty() {
         return Err(VisionFailure::NoFeatures { left: left.len(), right: right.len() });
     }
+    let features_time = start.elapsed();
     let landmarks = stereo_landmarks(&left, &right, rig, &params.stereo);
     if landmarks.is_empty() {
         return Err(VisionFailure::NoLandmarks { left: left.len(), right: right.len() });
     }
-    Ok(StereoView { landmarks, left_features: left.len(), right_features: right.len() })
+    let timing = ViewTiming { features: features_time, stereo: start.elapsed() - features_time };
+    Ok(StereoView { landmarks, left_features: left.len(), right_features: right.len(), timing })
 }
 
 /// Run the vision path on `frame`: its view (the model of the next step, when there is one)
@@ -105,8 +111,16 @@ pub fn vision_step(
     let no_evidence = params.uncertainty.no_evidence;
     let view = match stereo_view(frame, rectifier, params) {
         Ok(v) => v,
-        Err(e) => return (None, VisionEvidence { estimate: Err(e), uncertainty: no_evidence }),
+        Err(e) => {
+            let evidence = VisionEvidence {
+                estimate: Err(e),
+                uncertainty: no_evidence,
+                motion_time: Duration::ZERO,
+            };
+            return (None, evidence);
+        }
     };
+    let start = Instant::now();
     let estimate = match previous {
         None => Err(VisionFailure::NoPreviousView),
         Some(prev) => {
@@ -125,5 +139,5 @@ pub fn vision_step(
         Ok(e) => params.uncertainty.of(e),
         Err(_) => no_evidence,
     };
-    (Some(view), VisionEvidence { estimate, uncertainty })
+    (Some(view), VisionEvidence { estimate, uncertainty, motion_time: start.elapsed() })
 }
