@@ -80,7 +80,7 @@ pub struct SiftEstimate {
 }
 
 /// Why there is no motion estimate.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
+#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
 pub enum EgomotionError {
     /// Fewer than two matches: the motion is not determined.
     #[error("{matched} landmarks matched between the views; two at least are needed")]
@@ -88,6 +88,10 @@ pub enum EgomotionError {
     /// No motion is supported by enough of the matches.
     #[error("{inliers} of {matched} matches agree on a motion; {needed} are needed")]
     TooFewInliers { matched: usize, inliers: usize, needed: u32 },
+    /// The agreeing matches bunch together on the floor plane: they fix a position, not the
+    /// rotation (repeated texture can do this).
+    #[error("the {inliers} agreeing matches lie within {spread_mm:.0} mm of each other")]
+    Bunched { inliers: usize, spread_mm: f64 },
 }
 
 /// One match as the estimator sees it.
@@ -140,6 +144,7 @@ pub fn estimate_motion(
             })
         })
         .collect();
+    let pairs = distinct(pairs);
     let matched = pairs.len();
     if matched < 2 {
         return Err(EgomotionError::TooFewMatches { matched });
@@ -164,9 +169,29 @@ pub fn estimate_motion(
     if inliers.len() < params.min_inliers as usize {
         return Err(too_few(inliers.len()));
     }
+    let spread_mm = spread(&inliers);
+    if spread_mm < params.min_sample_spread_mm {
+        return Err(EgomotionError::Bunched { inliers: inliers.len(), spread_mm });
+    }
     let sum2: f64 = inliers.iter().map(|p| p.error2(rig, &motion)).sum();
     let residual_px = (sum2 / (3.0 * inliers.len() as f64)).sqrt();
     Ok(SiftEstimate { motion, matched, inliers: inliers.len(), residual_px })
+}
+
+/// One match per observation: OpenCV's SIFT reports a keypoint once per dominant orientation,
+/// so one scene point can give several landmarks, and several matches that are one.
+fn distinct(pairs: Vec<Pair>) -> Vec<Pair> {
+    let key = |o: &[f64; 3]| o.map(|x| (x * 100.0).round() as i64);
+    let mut seen = std::collections::HashSet::new();
+    pairs.into_iter().filter(|p| seen.insert((key(&p.prev_obs), key(&p.cur_obs)))).collect()
+}
+
+/// Largest floor-plane distance between two of the pairs' current landmarks, within a factor
+/// of two: twice the largest distance from their centroid.
+fn spread(pairs: &[&Pair]) -> f64 {
+    let n = pairs.len().max(1) as f64;
+    let (cz, cy) = pairs.iter().fold((0.0, 0.0), |(z, y), p| (z + p.cur.x / n, y + p.cur.y / n));
+    2.0 * pairs.iter().map(|p| (p.cur.x - cz).hypot(p.cur.y - cy)).fold(0.0, f64::max)
 }
 
 /// The planar motion `m` with `prev = m ⊕ cur` for two landmarks, on the floor plane.

@@ -142,3 +142,38 @@ fn too_few_matches_and_no_consensus_are_typed() {
         other => panic!("expected too few inliers, got {other:?}"),
     }
 }
+
+#[test]
+fn copies_of_one_point_are_one_match_and_bunched_inliers_are_no_motion() {
+    let motion = Pose2::new(300.0, 0.0, 0.0);
+    let (prev, cur, matches) = scene(motion, 30, 0, 5);
+    let params = EgomotionParams::default();
+    // Four copies of one match (one keypoint per SIFT orientation) are one match.
+    let copies = vec![matches[0]; 4];
+    let one = estimate_motion(&prev, &cur, &copies, &rig(), &params);
+    assert_eq!(one, Err(EgomotionError::TooFewMatches { matched: 1 }));
+    // Landmarks all within a few centimetres: a position, not a rotation.
+    let mut near_prev = Vec::new();
+    let mut near_cur = Vec::new();
+    let mut rng = rand_pcg::Pcg64::seed_from_u64(9);
+    while near_prev.len() < 6 {
+        let p = Vector3::new(1500.0, rng.random_range(-20.0..20.0), rng.random_range(500.0..700.0));
+        if let (Some(a), Some(b)) = (
+            observe(&rig(), &p, 0.0, &mut rng),
+            observe(&rig(), &move_point(&motion, &p), 0.0, &mut rng),
+        ) {
+            near_prev.push(a);
+            near_cur.push(b);
+        }
+    }
+    let all: Vec<ViewMatch> = (0..6).map(|i| ViewMatch { previous: i, current: i }).collect();
+    let params = EgomotionParams { min_sample_spread_mm: 0.0, ..params };
+    let est = estimate_motion(&near_prev, &near_cur, &all, &rig(), &params);
+    assert!(est.is_ok(), "with no spread required: {est:?}");
+    let params = EgomotionParams { min_sample_spread_mm: 100.0, ..params };
+    match estimate_motion(&near_prev, &near_cur, &all, &rig(), &params) {
+        Err(EgomotionError::Bunched { inliers: 6, spread_mm }) => assert!(spread_mm < 100.0),
+        Err(EgomotionError::TooFewInliers { .. }) => {} // no sample spans 100 mm
+        other => panic!("expected bunched inliers, got {other:?}"),
+    }
+}
