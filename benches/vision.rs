@@ -22,6 +22,8 @@ fn frame(world: &World, pose: &Pose2, seq: u64) -> StereoFrame {
 }
 
 fn bench(c: &mut Criterion) {
+    // As the daemon runs (src/heap.rs).
+    assert!(dsloc::heap::keep_freed_memory());
     let world =
         World::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("config/worlds/lab.toml")).unwrap();
     let params = VisionParams::default();

@@ -8,5 +8,6 @@ pub mod cli;
 pub mod config;
 pub mod dataset;
 pub mod devices;
+pub mod heap;
 pub mod laser;
 pub mod vision;

@@ -61,6 +61,9 @@ enum SimCommand {
 pub fn main() -> ExitCode {
     let cli = Cli::parse();
     init_logging();
+    if !crate::heap::keep_freed_memory() {
+        tracing::debug!("the C library did not take the heap settings; step times may vary");
+    }
     let result = match cli.command {
         Command::CheckConfig { config } => check_config::run(&config),
         Command::Probe => probe::run(),
