@@ -54,7 +54,7 @@ fmt:
 
 bench: deps
 	$(CARGO) bench -p dsloc-hal --bench render
-	$(CARGO) bench --bench laser_extract --bench tricp
+	$(CARGO) bench --bench laser_extract --bench tricp --bench vision
 
 clean:
 	$(CARGO) clean
