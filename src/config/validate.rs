@@ -100,18 +100,6 @@ fn laser(p: &mut Problems, key: &str, l: &LaserCameraCalibration) {
 }
 
 fn stereo(p: &mut Problems, key: &str, s: &StereoCalibration) {
-    p.extend(s.left.problems(&format!("{key}.left")));
-    p.extend(s.right.problems(&format!("{key}.right")));
+    p.extend(crate::vision::rectify::calibration_problems(s, key));
     mount(p, &format!("{key}.left_mount"), &s.left_mount);
-    p.finite(&format!("{key}.rotation_right_from_left"), &s.rotation_right_from_left);
-    if p.finite(&format!("{key}.translation_right_from_left_mm"), &s.translation_right_from_left_mm)
-        && s.baseline_mm() < 1.0
-    {
-        p.add(&format!("{key}.translation_right_from_left_mm"), "baseline must be at least 1 mm");
-    }
-    p.check(
-        &format!("{key}.right.width"),
-        (s.left.width, s.left.height) == (s.right.width, s.right.height),
-        "left and right images must have the same size",
-    );
 }

@@ -305,11 +305,12 @@ fn rectified_rig(calib: &StereoCalibration) -> RectifiedRig {
     }
 }
 
-/// Every problem of the calibration, in one typed error.
-fn check(calib: &StereoCalibration) -> Result<(), CalibrationError> {
-    let mut p = Problems::new("calibration.stereo");
-    p.extend(calib.left.problems("calibration.stereo.left"));
-    p.extend(calib.right.problems("calibration.stereo.right"));
+/// Every problem of `calib` that keeps it from describing a stereo pair, as (key, reason)
+/// with keys under `key_prefix` (e.g. `"calibration.stereo"`).
+pub fn calibration_problems(calib: &StereoCalibration, key_prefix: &str) -> Vec<(String, String)> {
+    let mut p = Problems::new(key_prefix);
+    p.extend(calib.left.problems(&p.key("left")));
+    p.extend(calib.right.problems(&p.key("right")));
     let (l, r) = (&calib.left, &calib.right);
     p.check("right", (l.width, l.height) == (r.width, r.height), "image size differs from left");
     let rot_ok = p.finite("rotation_right_from_left", &calib.rotation_right_from_left);
@@ -345,7 +346,12 @@ fn check(calib: &StereoCalibration) -> Result<(), CalibrationError> {
              translation [-baseline, 0, 0]",
         );
     }
-    let problems = p.into_vec();
+    p.into_vec()
+}
+
+/// Every problem of the calibration, in one typed error.
+fn check(calib: &StereoCalibration) -> Result<(), CalibrationError> {
+    let problems = calibration_problems(calib, "calibration.stereo");
     if problems.is_empty() {
         Ok(())
     } else {
