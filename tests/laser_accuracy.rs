@@ -16,34 +16,12 @@ use dsloc_hal::sim::world::World;
 use dsloc_hal::{FrameMeta, LaserFrame, Pose2};
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64;
-use std::path::Path;
 
-/// The lab route (config/worlds/lab.toml): `Some(mm)` translate, `None` with degrees rotate.
-const ROUTE: [(char, f64); 20] = [
-    ('T', 700.0),
-    ('T', 500.0),
-    ('R', 20.0),
-    ('R', 40.0),
-    ('R', 30.0),
-    ('T', 600.0),
-    ('T', 400.0),
-    ('R', 30.0),
-    ('R', 30.0),
-    ('R', 30.0),
-    ('T', 500.0),
-    ('T', 700.0),
-    ('R', 20.0),
-    ('R', 40.0),
-    ('R', 30.0),
-    ('T', 400.0),
-    ('T', 600.0),
-    ('R', 30.0),
-    ('R', 30.0),
-    ('R', 30.0),
-];
+mod support;
+use support::{lab_path, motion_of, quantile, ROUTE};
 
 fn world() -> World {
-    World::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("config/worlds/lab.toml")).unwrap()
+    World::load(&lab_path()).unwrap()
 }
 
 fn profile(world: &World, pose: &Pose2, seed: u64, seq: u64, params: &LaserParams) -> Profile {
@@ -65,10 +43,7 @@ struct Trial {
 
 /// One step of the route under sensor seed `seed`: its TrICP error against the ground truth.
 fn trial(world: &World, start: Pose2, step: (char, f64), seed: u64, params: &LaserParams) -> Trial {
-    let motion = match step {
-        ('T', mm) => Pose2::new(mm, 0.0, 0.0),
-        (_, deg) => Pose2::new(0.0, 0.0, deg.to_radians()),
-    };
+    let motion = motion_of(step);
     let end = start.compose(&motion);
     let prev = profile(world, &start, seed, 0, params);
     let cur = profile(world, &end, seed, 1, params);
@@ -99,19 +74,10 @@ fn trials(params: &LaserParams, seeds: u64) -> Vec<Trial> {
         for step in ROUTE {
             let t = trial(&world, pose, step, 100 + seed, params);
             out.push(t);
-            let motion = match step {
-                ('T', mm) => Pose2::new(mm, 0.0, 0.0),
-                (_, deg) => Pose2::new(0.0, 0.0, deg.to_radians()),
-            };
-            pose = pose.compose(&motion);
+            pose = pose.compose(&motion_of(step));
         }
     }
     out
-}
-
-fn quantile(mut v: Vec<f64>, q: f64) -> f64 {
-    v.sort_by(f64::total_cmp);
-    v[((v.len() - 1) as f64 * q).round() as usize]
 }
 
 #[test]
@@ -121,8 +87,8 @@ fn tricp_meets_the_accuracy_targets_along_the_lab_route() {
     let good: Vec<&Trial> = all.iter().filter(|t| t.overlap >= 0.5).collect();
     let dz: Vec<f64> = good.iter().map(|t| t.dz_err).collect();
     let th: Vec<f64> = good.iter().map(|t| t.dtheta_err_deg).collect();
-    let (dz50, dz90) = (quantile(dz.clone(), 0.5), quantile(dz, 0.9));
-    let (th50, th90) = (quantile(th.clone(), 0.5), quantile(th, 0.9));
+    let (dz50, dz90) = (quantile(&dz, 0.5), quantile(&dz, 0.9));
+    let (th50, th90) = (quantile(&th, 0.5), quantile(&th, 0.9));
     println!(
         "{} of {} trials with overlap >= 0.5: |Tz err| median {dz50:.2} mm p90 {dz90:.2} mm; \
          |θ err| median {th50:.3}° p90 {th90:.3}°",
@@ -156,8 +122,8 @@ fn at_partial_overlap_trimming_beats_plain_icp_and_error_rises_as_overlap_falls(
     // Partial overlap as TrICP measured it, the same trials for plain ICP.
     let partial: Vec<usize> = (0..t_all.len()).filter(|&i| t_all[i].overlap <= 0.6).collect();
     let err = |v: &[Trial], i: usize| v[i].dz_err + v[i].dtheta_err_deg * 10.0; // mm + 10 mm/°
-    let t_med = quantile(partial.iter().map(|&i| err(&t_all, i)).collect(), 0.5);
-    let p_med = quantile(partial.iter().map(|&i| err(&p_all, i)).collect(), 0.5);
+    let t_med = quantile(&partial.iter().map(|&i| err(&t_all, i)).collect::<Vec<_>>(), 0.5);
+    let p_med = quantile(&partial.iter().map(|&i| err(&p_all, i)).collect::<Vec<_>>(), 0.5);
     println!(
         "{} partial-overlap trials: TrICP median {t_med:.2}, plain ICP {p_med:.2} (mm + 10·deg)",
         partial.len()
@@ -174,7 +140,7 @@ fn at_partial_overlap_trimming_beats_plain_icp_and_error_rises_as_overlap_falls(
             let dz: Vec<f64> = idx.iter().map(|&i| v[i].dz_err).collect();
             let th: Vec<f64> = idx.iter().map(|&i| v[i].dtheta_err_deg).collect();
             let u: Vec<f64> = idx.iter().map(|&i| v[i].uncertainty).collect();
-            let q = |x: &Vec<f64>, p| quantile(x.clone(), p);
+            let q = |x: &Vec<f64>, p| quantile(x, p);
             (q(&dz, 0.5), q(&dz, 0.9), q(&th, 0.5), q(&th, 0.9), q(&u, 0.5))
         };
         let (t, p) = (stats(&t_all), stats(&p_all));
@@ -204,10 +170,7 @@ fn error_and_uncertainty_rise_as_the_overlap_shrinks() {
     for seed in 0..3u64 {
         let mut pose = Pose2::default();
         for step in ROUTE {
-            let motion = match step {
-                ('T', mm) => Pose2::new(mm, 0.0, 0.0),
-                (_, deg) => Pose2::new(0.0, 0.0, deg.to_radians()),
-            };
+            let motion = motion_of(step);
             let end = pose.compose(&motion);
             let prev = profile(&world, &pose, 200 + seed, 0, &params);
             let cur = profile(&world, &end, 200 + seed, 1, &params);
@@ -246,7 +209,7 @@ fn error_and_uncertainty_rise_as_the_overlap_shrinks() {
     for (share, row) in shares.iter().zip(&rows) {
         let ok: Vec<f64> = row.iter().map(|r| r.0).filter(|e| e.is_finite()).collect();
         let failures = row.len() - ok.len();
-        let err = if ok.is_empty() { f64::INFINITY } else { quantile(ok, 0.5) };
+        let err = if ok.is_empty() { f64::INFINITY } else { quantile(&ok, 0.5) };
         let u = row.iter().map(|r| r.1).sum::<f64>() / row.len() as f64;
         println!("{share:>16} | {err:>8.2} | {u:.2} | {failures}");
         summary.push((err, u));

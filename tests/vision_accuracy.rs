@@ -22,59 +22,9 @@ use dsloc_hal::sim::world::World;
 use dsloc_hal::{FrameMeta, Pose2, Stamp, StereoFrame};
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64;
-use std::path::Path;
 
-/// The lab route (config/worlds/lab.toml): `'T'` translate mm, `'R'` rotate degrees.
-const ROUTE: [(char, f64); 20] = [
-    ('T', 700.0),
-    ('T', 500.0),
-    ('R', 20.0),
-    ('R', 40.0),
-    ('R', 30.0),
-    ('T', 600.0),
-    ('T', 400.0),
-    ('R', 30.0),
-    ('R', 30.0),
-    ('R', 30.0),
-    ('T', 500.0),
-    ('T', 700.0),
-    ('R', 20.0),
-    ('R', 40.0),
-    ('R', 30.0),
-    ('T', 400.0),
-    ('T', 600.0),
-    ('R', 30.0),
-    ('R', 30.0),
-    ('R', 30.0),
-];
-
-fn motion_of(step: (char, f64)) -> Pose2 {
-    match step {
-        ('T', mm) => Pose2::new(mm, 0.0, 0.0),
-        (_, deg) => Pose2::new(0.0, 0.0, deg.to_radians()),
-    }
-}
-
-fn lab_text() -> String {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("config/worlds/lab.toml");
-    std::fs::read_to_string(path).unwrap()
-}
-
-/// `text` with every number after `key` (e.g. `"features_per_m2 = "`) mapped by `f`.
-fn substitute(text: &str, key: &str, f: impl Fn(f64) -> f64) -> String {
-    let mut out = String::with_capacity(text.len());
-    let mut rest = text;
-    while let Some(at) = rest.find(key) {
-        let (head, tail) = rest.split_at(at + key.len());
-        out.push_str(head);
-        let end = tail.find(|c: char| !(c.is_ascii_digit() || c == '.')).unwrap_or(tail.len());
-        let n: f64 = tail[..end].parse().unwrap();
-        out.push_str(&format!("{:.3}", f(n)));
-        rest = &tail[end..];
-    }
-    out.push_str(rest);
-    out
-}
+mod support;
+use support::{lab_text, motion_of, quantile, substitute, ROUTE};
 
 /// The lab with every `features_per_m2` scaled by `factor`.
 fn scaled_lab(text: &str, factor: f64) -> World {
@@ -213,15 +163,6 @@ fn walk(world: &World, seed: u64, perturbed: bool, params: &VisionParams) -> Vec
         prev = view;
     }
     out
-}
-
-fn quantile(v: &[f64], q: f64) -> f64 {
-    if v.is_empty() {
-        return f64::NAN;
-    }
-    let mut v = v.to_vec();
-    v.sort_by(f64::total_cmp);
-    v[((v.len() - 1) as f64 * q).round() as usize]
 }
 
 fn mean(v: impl Iterator<Item = f64>) -> f64 {

@@ -14,7 +14,9 @@ use dsloc::vision::{
 use dsloc_hal::sim::stereo::{render_stereo, StereoSimParams};
 use dsloc_hal::sim::world::World;
 use dsloc_hal::{FrameMeta, GrayImage, Pose2, Stamp, StereoCalibration, StereoFrame};
-use std::path::Path;
+
+mod support;
+use support::{lab_text, substitute};
 
 fn calib() -> StereoCalibration {
     dsloc_hal::sim::default_rig().stereo
@@ -26,11 +28,6 @@ fn rectifier() -> Rectifier {
 
 fn frame(left: GrayImage, right: GrayImage) -> StereoFrame {
     StereoFrame { meta: FrameMeta::default(), right_stamp: Stamp(0), left, right }
-}
-
-fn lab_text() -> String {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("config/worlds/lab.toml");
-    std::fs::read_to_string(path).unwrap()
 }
 
 fn render(world: &World, pose: &Pose2, seq: u64) -> StereoFrame {
@@ -122,21 +119,6 @@ fn images_of_the_wrong_size_are_refused() {
     }
 }
 
-/// `text` with every number after `key` replaced by `value`.
-fn substitute(text: &str, key: &str, value: &str) -> String {
-    let mut out = String::with_capacity(text.len());
-    let mut rest = text;
-    while let Some(at) = rest.find(key) {
-        let (head, tail) = rest.split_at(at + key.len());
-        out.push_str(head);
-        let end = tail.find(|c: char| !(c.is_ascii_digit() || c == '.')).unwrap_or(tail.len());
-        out.push_str(value);
-        rest = &tail[end..];
-    }
-    out.push_str(rest);
-    out
-}
-
 fn says_nothing_to_see(f: &VisionFailure) -> bool {
     matches!(f, VisionFailure::NoFeatures { .. } | VisionFailure::NoLandmarks { .. })
 }
@@ -148,9 +130,9 @@ fn featureless_worlds_give_no_features_or_no_landmarks() {
     // the shading by incidence tells faces apart.
     let mut text = lab_text().replace("\"blobs\"", "\"plain\"");
     for key in ["base = ", "sky = "] {
-        text = substitute(&text, key, "128");
+        text = substitute(&text, key, |_| 128.0);
     }
-    text = substitute(&text, "gradient = ", "0");
+    text = substitute(&text, "gradient = ", |_| 0.0);
     let plain_lab = World::from_toml_str(&text, "plain lab").unwrap();
     // A single plain wall ahead, 1.5 m away, over a plain floor.
     let wall = World::from_toml_str(
