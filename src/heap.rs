@@ -2,7 +2,7 @@
 //!
 //! SIFT builds its image pyramids (tens of MB) afresh for every image. With glibc's defaults
 //! the freed pyramid goes back to the kernel, and the next image pays for it again in page
-//! faults and page zeroing: a quarter of the vision path's time on the 2-core robot PC. Keeping
+//! faults and page zeroing: a quarter of the vision path's time on a 2-core machine. Keeping
 //! freed memory in the process removes that cost, at the price of holding the peak heap (about
 //! the pyramids of two images) for the daemon's life, which is what a real-time loop wants.
 

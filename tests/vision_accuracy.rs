@@ -219,10 +219,15 @@ fn vision_meets_the_accuracy_targets_along_the_lab_route() {
         all.len()
     );
     assert!(good.len() * 2 >= all.len(), "most trials have >= 30 inliers: {}", good.len());
+    // The targets, then regression limits at about three times what is measured
+    // (0.33 mm / 0.010° median, 0.88 mm / 0.040° p90, |Ty| 0.45 mm median on 2026-12-12).
     assert!(tz50 <= 5.0, "median |Tz error| {tz50:.2} mm");
     assert!(th50 <= 0.3, "median |θ error| {th50:.3}°");
-    assert!(tz90 <= 10.0, "p90 |Tz error| {tz90:.2} mm");
-    assert!(th90 <= 0.5, "p90 |θ error| {th90:.3}°");
+    assert!(tz50 <= 1.0 && th50 <= 0.03, "median {tz50:.2} mm, {th50:.3}°");
+    assert!(tz90 <= 3.0 && th90 <= 0.12, "p90 {tz90:.2} mm, {th90:.3}°");
+    let ty = errs(&good, 1);
+    let ty50 = quantile(&ty, 0.5);
+    assert!(ty50 <= 1.5, "median |Ty error| {ty50:.2} mm");
     // Whatever the band: a failure is no evidence, and a confident estimate is never far off.
     for t in &all {
         match (&t.failure, t.err) {

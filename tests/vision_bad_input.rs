@@ -348,7 +348,23 @@ fn calibration_problems(calib: &StereoCalibration) -> (Vec<String>, String) {
 #[test]
 fn broken_calibrations_are_refused_with_the_key_at_fault() {
     type Edit = fn(&mut StereoCalibration);
-    let cases: [(&str, Edit, &str); 9] = [
+    let cases: [(&str, Edit, &str); 11] = [
+        (
+            "the cameras swapped",
+            |c| {
+                c.rectified = false;
+                c.translation_right_from_left_mm = [120.0, 0.0, 0.0];
+            },
+            "calibration.stereo.translation_right_from_left_mm",
+        ),
+        (
+            "a vertical baseline",
+            |c| {
+                c.rectified = false;
+                c.translation_right_from_left_mm = [-10.0, -120.0, 0.0];
+            },
+            "calibration.stereo.translation_right_from_left_mm",
+        ),
         ("NaN focal length", |c| c.left.fx = f64::NAN, "calibration.stereo.left.fx"),
         ("zero right focal length", |c| c.right.fy = 0.0, "calibration.stereo.right.fy"),
         (

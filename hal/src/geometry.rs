@@ -234,6 +234,68 @@ impl StereoCalibration {
     pub fn baseline_mm(&self) -> f64 {
         Vector3::from(self.translation_right_from_left_mm).norm()
     }
+
+    /// Every problem of `calib` that keeps it from describing a stereo pair, as (key, reason)
+    /// with keys under `key_prefix` (e.g. `"calibration.stereo"`).
+    pub fn problems(&self, key_prefix: &str) -> Vec<(String, String)> {
+        let calib = self;
+        let mut p = crate::problems::Problems::new(key_prefix);
+        p.extend(calib.left.problems(&p.key("left")));
+        p.extend(calib.right.problems(&p.key("right")));
+        let (l, r) = (&calib.left, &calib.right);
+        p.check(
+            "right",
+            (l.width, l.height) == (r.width, r.height),
+            "image size differs from left",
+        );
+        let rot_ok = p.finite("rotation_right_from_left", &calib.rotation_right_from_left);
+        let t = calib.translation_right_from_left_mm;
+        if p.finite("translation_right_from_left_mm", &t) {
+            p.check(
+                "translation_right_from_left_mm",
+                calib.baseline_mm() > 1.0,
+                "the baseline must be longer than 1 mm",
+            );
+        }
+        if rot_ok && p.is_empty() {
+            // The right camera's centre in the left camera's frame: to the right, along x.
+            let c = calib.right_from_left().inverse().translation.vector;
+            p.check(
+                "translation_right_from_left_mm",
+                c.x > 0.0 && c.x > 2.0 * c.y.abs().max(c.z.abs()),
+                format!(
+                    "puts the right camera at [{:.1}, {:.1}, {:.1}] mm from the left one; it \
+                     must sit to its right, along its x axis",
+                    c.x, c.y, c.z
+                ),
+            );
+        }
+        if rot_ok {
+            let angle = Vector3::from(calib.rotation_right_from_left).norm();
+            p.check(
+                "rotation_right_from_left",
+                angle < 0.5,
+                format!("{:.1}° between the cameras is not a stereo pair", angle.to_degrees()),
+            );
+        }
+        if calib.rectified {
+            let rectified = l.distortion == [0.0; 5]
+                && r.distortion == [0.0; 5]
+                && l.fx == l.fy
+                && (l.fx, l.fy, l.cy) == (r.fx, r.fy, r.cy)
+                && calib.rotation_right_from_left == [0.0; 3]
+                && t[0] < 0.0
+                && t[1] == 0.0
+                && t[2] == 0.0;
+            p.check(
+                "rectified",
+                rectified,
+                "rectified images need equal focal lengths and rows, no distortion, no rotation and \
+                 translation [-baseline, 0, 0]",
+            );
+        }
+        p.into_vec()
+    }
 }
 
 /// A planar pose or motion: `z_mm` forward, `y_mm` left, `theta_rad` counter-clockwise.

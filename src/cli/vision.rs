@@ -25,6 +25,10 @@ pub(super) struct EurocArgs {
     /// End with one machine-readable line of median stage times.
     #[arg(long)]
     timing: bool,
+    /// The camera stands still over the folder (as in the first frames of EuRoC V1_01): the
+    /// motion between pairs is then the error, and is reported as such.
+    #[arg(long = "static")]
+    still: bool,
 }
 
 #[derive(Default)]
@@ -135,8 +139,13 @@ pub(super) fn run(args: &EurocArgs) -> anyhow::Result<()> {
         median(&dv_all),
         quantile(&dv_all, 0.9)
     );
+    let what = if args.still {
+        "error between consecutive pairs (the camera stands still)"
+    } else {
+        "motion between consecutive pairs (matched from a zero-motion guess: the folder has no odometry)"
+    };
     println!(
-        "motion between consecutive pairs (the camera moves well under 1 mm, so this is the error): |T| median {:.3} mm, max {:.3} mm; |θ| median {:.4}°, max {:.4}°",
+        "{what}: |T| median {:.3} mm, max {:.3} mm; |θ| median {:.4}°, max {:.4}°",
         median(&t_err),
         t_err.iter().copied().fold(0.0, f64::max),
         median(&r_err),

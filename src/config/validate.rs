@@ -100,6 +100,6 @@ fn laser(p: &mut Problems, key: &str, l: &LaserCameraCalibration) {
 }
 
 fn stereo(p: &mut Problems, key: &str, s: &StereoCalibration) {
-    p.extend(crate::vision::rectify::calibration_problems(s, key));
+    p.extend(s.problems(key));
     mount(p, &format!("{key}.left_mount"), &s.left_mount);
 }

@@ -9,6 +9,7 @@
 
 use super::track::{move_point, ViewMatch};
 use super::{Landmark, RectifiedRig};
+use dsloc_hal::geometry::wrap_angle;
 use dsloc_hal::problems::Problems;
 use dsloc_hal::Pose2;
 use nalgebra::{Matrix3, Vector3};
@@ -155,6 +156,12 @@ pub fn estimate_motion(
         inliers,
         needed: params.min_inliers,
     };
+    // No two matches far enough apart to fix the rotation: say so, not "no agreement".
+    let all: Vec<&Pair> = pairs.iter().collect();
+    let spread_mm = spread(&all);
+    if spread_mm < params.min_sample_spread_mm {
+        return Err(EgomotionError::Bunched { inliers: matched, spread_mm });
+    }
     let hypothesis = ransac(&pairs, rig, params).ok_or(too_few(0))?;
     let mut motion = hypothesis;
     // Refine on the inliers, then take the inliers of the refined motion and refine again.
@@ -250,6 +257,13 @@ fn ransac(pairs: &[Pair], rig: &RectifiedRig, params: &EgomotionParams) -> Optio
     best.map(|(_, m)| m)
 }
 
+/// The Huber cost of the reprojection residuals; points that leave the view cost nothing
+/// (as in the Gauss–Newton steps, which skip them).
+fn cost(inliers: &[&Pair], rig: &RectifiedRig, m: &Pose2, huber: f64) -> f64 {
+    let rho = |r: f64| if r.abs() <= huber { 0.5 * r * r } else { huber * (r.abs() - 0.5 * huber) };
+    inliers.iter().filter_map(|p| p.residuals(rig, m)).flat_map(|r| r.map(rho)).sum()
+}
+
 /// Gauss–Newton with Huber weights on the stereo reprojection error of `inliers`.
 fn refine(inliers: &[&Pair], rig: &RectifiedRig, start: Pose2, params: &EgomotionParams) -> Pose2 {
     let mut m = start;
@@ -293,7 +307,13 @@ fn refine(inliers: &[&Pair], rig: &RectifiedRig, start: Pose2, params: &Egomotio
         if !delta.iter().all(|d| d.is_finite()) {
             break;
         }
-        m = Pose2::new(m.z_mm + delta.x, m.y_mm + delta.y, m.theta_rad + delta.z);
+        let next =
+            Pose2::new(m.z_mm + delta.x, m.y_mm + delta.y, wrap_angle(m.theta_rad + delta.z));
+        // Keep only steps that lower the robust cost: Gauss–Newton can overshoot.
+        if cost(inliers, rig, &next, params.huber_px) > cost(inliers, rig, &m, params.huber_px) {
+            break;
+        }
+        m = next;
         if delta.x.abs() < 1e-4 && delta.y.abs() < 1e-4 && delta.z.abs() < 1e-8 {
             break;
         }

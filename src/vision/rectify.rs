@@ -83,7 +83,7 @@ impl RectifiedRig {
 
     /// `[u_left, v, u_right]` of a point in the rectified left camera frame.
     pub fn project_camera(&self, c: &Vector3<f64>) -> Option<[f64; 3]> {
-        if c.z < 1.0 {
+        if c.z.is_nan() || c.z < 1.0 {
             return None;
         }
         let inv = self.f / c.z;
@@ -305,53 +305,9 @@ fn rectified_rig(calib: &StereoCalibration) -> RectifiedRig {
     }
 }
 
-/// Every problem of `calib` that keeps it from describing a stereo pair, as (key, reason)
-/// with keys under `key_prefix` (e.g. `"calibration.stereo"`).
-pub fn calibration_problems(calib: &StereoCalibration, key_prefix: &str) -> Vec<(String, String)> {
-    let mut p = Problems::new(key_prefix);
-    p.extend(calib.left.problems(&p.key("left")));
-    p.extend(calib.right.problems(&p.key("right")));
-    let (l, r) = (&calib.left, &calib.right);
-    p.check("right", (l.width, l.height) == (r.width, r.height), "image size differs from left");
-    let rot_ok = p.finite("rotation_right_from_left", &calib.rotation_right_from_left);
-    let t = calib.translation_right_from_left_mm;
-    if p.finite("translation_right_from_left_mm", &t) {
-        p.check(
-            "translation_right_from_left_mm",
-            calib.baseline_mm() > 1.0,
-            "the baseline must be longer than 1 mm",
-        );
-    }
-    if rot_ok {
-        let angle = Vector3::from(calib.rotation_right_from_left).norm();
-        p.check(
-            "rotation_right_from_left",
-            angle < 0.5,
-            format!("{:.1}° between the cameras is not a stereo pair", angle.to_degrees()),
-        );
-    }
-    if calib.rectified {
-        let rectified = l.distortion == [0.0; 5]
-            && r.distortion == [0.0; 5]
-            && l.fx == l.fy
-            && (l.fx, l.fy, l.cy) == (r.fx, r.fy, r.cy)
-            && calib.rotation_right_from_left == [0.0; 3]
-            && t[0] < 0.0
-            && t[1] == 0.0
-            && t[2] == 0.0;
-        p.check(
-            "rectified",
-            rectified,
-            "rectified images need equal focal lengths and rows, no distortion, no rotation and \
-             translation [-baseline, 0, 0]",
-        );
-    }
-    p.into_vec()
-}
-
 /// Every problem of the calibration, in one typed error.
 fn check(calib: &StereoCalibration) -> Result<(), CalibrationError> {
-    let problems = calibration_problems(calib, "calibration.stereo");
+    let problems = calib.problems("calibration.stereo");
     if problems.is_empty() {
         Ok(())
     } else {

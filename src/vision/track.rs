@@ -33,7 +33,7 @@ impl TrackParams {
     pub fn validate(&self, key_prefix: &str) -> Vec<(String, String)> {
         let mut p = Problems::new(key_prefix);
         let r = self.search_radius_px;
-        p.check("search_radius_px", r.is_finite() && r > 0.0, "must be > 0");
+        p.check("search_radius_px", (1.0..=2000.0).contains(&r), "must be in 1..=2000 px");
         p.check("ratio", self.ratio > 0.0 && self.ratio <= 1.0, "must be in (0, 1]");
         let d = self.max_descriptor_distance;
         p.check("max_descriptor_distance", d.is_finite() && d > 0.0, "must be > 0");
@@ -100,28 +100,29 @@ struct Grid {
 
 impl Grid {
     fn new(view: &StereoView, cell: f64) -> Grid {
-        let (mut max_u, mut max_v) = (1.0f64, 1.0f64);
-        for l in &view.landmarks {
-            max_u = max_u.max(l.left_px[0]);
-            max_v = max_v.max(l.left_px[1]);
-        }
-        let cols = ((max_u / cell) as usize + 1).min(4096);
-        let rows = ((max_v / cell) as usize + 1).min(4096);
-        let mut cells = vec![Vec::new(); cols * rows];
+        let cell = cell.max(1.0);
+        let extent =
+            |f: fn(&super::Landmark) -> f64| view.landmarks.iter().map(f).fold(1.0f64, f64::max);
+        // At most 4096 cells a side, whatever the landmarks' pixels say.
+        let side = |max: f64| ((max / cell).clamp(0.0, 4095.0) as usize) + 1;
+        let (cols, rows) = (side(extent(|l| l.left_px[0])), side(extent(|l| l.left_px[1])));
+        let mut grid = Grid { cell, cols, rows, cells: vec![Vec::new(); cols * rows] };
         for (j, l) in view.landmarks.iter().enumerate() {
-            if let Some(c) =
-                cells.get_mut(Self::index(cell, cols, rows, l.left_px[0], l.left_px[1]))
-            {
-                c.push(j);
+            let (c, r) = (grid.col(l.left_px[0]), grid.row(l.left_px[1]));
+            if let Some(bucket) = grid.cells.get_mut(r * cols + c) {
+                bucket.push(j);
             }
         }
-        Grid { cell, cols, rows, cells }
+        grid
     }
 
-    fn index(cell: f64, cols: usize, rows: usize, u: f64, v: f64) -> usize {
-        let c = ((u / cell).max(0.0) as usize).min(cols - 1);
-        let r = ((v / cell).max(0.0) as usize).min(rows - 1);
-        r * cols + c
+    /// The column of `u`, clamped to the grid (as every landmark was when filed).
+    fn col(&self, u: f64) -> usize {
+        ((u / self.cell).max(0.0) as usize).min(self.cols - 1)
+    }
+
+    fn row(&self, v: f64) -> usize {
+        ((v / self.cell).max(0.0) as usize).min(self.rows - 1)
     }
 
     /// Every landmark in the cells around `(u, v)`.
@@ -129,14 +130,10 @@ impl Grid {
         if !(u.is_finite() && v.is_finite()) {
             return;
         }
-        let c = (u / self.cell).floor() as i64;
-        let r = (v / self.cell).floor() as i64;
-        for rr in (r - 1)..=(r + 1) {
-            for cc in (c - 1)..=(c + 1) {
-                if rr < 0 || cc < 0 || rr as usize >= self.rows || cc as usize >= self.cols {
-                    continue;
-                }
-                if let Some(cell) = self.cells.get(rr as usize * self.cols + cc as usize) {
+        let (c, r) = (self.col(u), self.row(v));
+        for rr in r.saturating_sub(1)..=(r + 1).min(self.rows - 1) {
+            for cc in c.saturating_sub(1)..=(c + 1).min(self.cols - 1) {
+                if let Some(cell) = self.cells.get(rr * self.cols + cc) {
                     cell.iter().copied().for_each(&mut f);
                 }
             }

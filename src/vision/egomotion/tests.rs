@@ -173,7 +173,6 @@ fn copies_of_one_point_are_one_match_and_bunched_inliers_are_no_motion() {
     let params = EgomotionParams { min_sample_spread_mm: 100.0, ..params };
     match estimate_motion(&near_prev, &near_cur, &all, &rig(), &params) {
         Err(EgomotionError::Bunched { inliers: 6, spread_mm }) => assert!(spread_mm < 100.0),
-        Err(EgomotionError::TooFewInliers { .. }) => {} // no sample spans 100 mm
-        other => panic!("expected bunched inliers, got {other:?}"),
+        other => panic!("expected bunched matches, got {other:?}"),
     }
 }
