@@ -3,7 +3,7 @@
 
 SHELL := /bin/bash
 CARGO ?= cargo
-APT_PACKAGES := libopencv-dev clang libclang-dev libudev-dev pkg-config
+APT_PACKAGES := libopencv-dev clang libclang-dev libudev-dev pkg-config fonts-dejavu-core
 OUT ?= out
 
 .PHONY: all deps build run test lint fmt bench clean

@@ -8,6 +8,8 @@ pub mod cli;
 pub mod config;
 pub mod dataset;
 pub mod devices;
+pub mod fusion;
 pub mod heap;
 pub mod laser;
+pub mod map;
 pub mod vision;

@@ -1,0 +1,103 @@
+use super::*;
+
+fn evidence(source: Source, z: f64, y: f64, deg: f64, u: f64) -> Evidence {
+    Evidence { source, motion: Pose2::new(z, y, deg.to_radians()), uncertainty: u }
+}
+
+fn params(mode: FusionMode) -> FusionParams {
+    FusionParams { mode, ..FusionParams::default() }
+}
+
+#[test]
+fn one_source_passes_through_less_its_bias() {
+    for mode in [FusionMode::Paper, FusionMode::Joint] {
+        let p = params(mode);
+        let laser = evidence(Source::Laser, 516.0, 3.0, 20.2, 0.2);
+        let vision = evidence(Source::Vision, 900.0, 0.0, 5.0, 1.0); // no evidence
+        let f = fuse(&[laser, vision], &p).unwrap();
+        assert_eq!(f.sources, vec![laser]);
+        let step = if mode == FusionMode::Paper { 0.5 } else { 2.0 };
+        assert!((f.motion.z_mm - 500.0).abs() <= step, "{mode:?}: {:?}", f.motion);
+        assert!((f.motion.y_mm - 3.0).abs() <= step, "{mode:?}: {:?}", f.motion);
+        assert!((f.motion.theta_rad.to_degrees() - 20.0).abs() <= 0.05, "{mode:?}: {:?}", f.motion);
+        assert!((f.tz.frame_mass - 0.2).abs() < 1e-9 && f.tz.conflict == 0.0);
+    }
+}
+
+#[test]
+fn no_evidence_at_all_is_an_error() {
+    let p = FusionParams::default();
+    let a = evidence(Source::Laser, 500.0, 0.0, 0.0, 1.0);
+    let b = evidence(Source::Vision, 500.0, 0.0, 0.0, 1.0);
+    assert_eq!(fuse(&[a, b], &p), Err(FusionError::NoEvidence));
+    assert_eq!(fuse(&[], &p), Err(FusionError::NoEvidence));
+}
+
+#[test]
+fn bad_evidence_is_named() {
+    let p = FusionParams::default();
+    let nan = evidence(Source::Vision, f64::NAN, 0.0, 0.0, 0.2);
+    assert!(matches!(
+        fuse(&[nan], &p),
+        Err(FusionError::BadEvidence { sensor: Source::Vision, .. })
+    ));
+    let u = evidence(Source::Laser, 1.0, 0.0, 0.0, 1.5);
+    assert!(matches!(fuse(&[u], &p), Err(FusionError::BadEvidence { sensor: Source::Laser, .. })));
+}
+
+#[test]
+fn agreeing_sensors_give_the_agreed_move_with_a_smaller_spread() {
+    let p = FusionParams::default();
+    // Both estimates carry their paper biases on top of a true 500 mm, 0.3° move.
+    let laser = evidence(Source::Laser, 516.0, 0.0, 0.5, 0.2);
+    let vision = evidence(Source::Vision, 507.0, 0.0, 0.4, 0.2);
+    let f = fuse(&[laser, vision], &p).unwrap();
+    assert!((f.motion.z_mm - 500.0).abs() <= 0.5, "{:?}", f.motion);
+    assert!((f.motion.theta_rad.to_degrees() - 0.3).abs() <= 0.03, "{:?}", f.motion);
+    // m(Θ) = U1·U2/(1 − K): less than either sensor's.
+    assert!(f.tz.frame_mass < 0.2 * 0.2 / (1.0 - f.tz.conflict) + 1e-12);
+    assert!(f.tz.winner_mass > 0.0 && f.tz.conflict > 0.0 && f.tz.conflict < 1.0);
+    let sd = f.covariance[(0, 0)].sqrt();
+    assert!(sd > 1.0 && sd < 10.0, "Tz sd {sd} between the sensors' 6 and 10 mm");
+}
+
+#[test]
+fn the_surer_sensor_wins_a_disagreement() {
+    // On a fine candidate line the cross terms m1(c)·U2 + U1·m2(c) of equation (6) outweigh the
+    // product m1(c)·m2(c): the winner is the peak of the sensor with the larger (1 − U)/σ.
+    let p = FusionParams::default();
+    let laser = |u| evidence(Source::Laser, 516.0, 0.0, 0.2, u); // unbiased 500 mm
+    let vision = |u| evidence(Source::Vision, 547.0, 0.0, 0.1, u); // unbiased 540 mm
+    let f = fuse(&[laser(0.2), vision(0.9)], &p).unwrap();
+    assert!((f.motion.z_mm - 500.0).abs() <= 0.5, "{:?}", f.motion);
+    let g = fuse(&[laser(0.5), vision(0.05)], &p).unwrap();
+    assert!((g.motion.z_mm - 540.0).abs() <= 0.5, "{:?}", g.motion);
+    // Two far-apart peaks: the fused spread says so.
+    assert!(g.covariance[(0, 0)].sqrt() > 10.0, "{}", g.covariance[(0, 0)].sqrt());
+}
+
+#[test]
+fn joint_and_paper_modes_agree_on_a_plain_case() {
+    let laser = evidence(Source::Laser, 716.0, 12.0, 30.2, 0.2);
+    let vision = evidence(Source::Vision, 709.0, 8.0, 30.3, 0.4);
+    let a = fuse(&[laser, vision], &params(FusionMode::Paper)).unwrap();
+    let b = fuse(&[laser, vision], &params(FusionMode::Joint)).unwrap();
+    assert!(b.tz.candidates <= FusionParams::default().max_joint_candidates);
+    assert!((a.motion.z_mm - b.motion.z_mm).abs() < 2.5, "{:?} vs {:?}", a.motion, b.motion);
+    assert!((a.motion.y_mm - b.motion.y_mm).abs() < 4.0, "{:?} vs {:?}", a.motion, b.motion);
+    let dth = (a.motion.theta_rad - b.motion.theta_rad).to_degrees().abs();
+    assert!(dth < 0.1, "{dth}");
+    let c = b.covariance;
+    assert!(c[(0, 0)] > 0.0 && c[(1, 1)] > 0.0 && c[(2, 2)] > 0.0);
+    assert!((c - c.transpose()).amax() < 1e-9);
+}
+
+#[test]
+fn odometry_is_a_third_source_when_enabled() {
+    let mut p = FusionParams::default();
+    p.odometry.enabled = true;
+    let odo = evidence(Source::Odometry, 500.0, 0.0, 0.0, p.odometry.uncertainty);
+    let f = fuse(&[odo], &p).unwrap();
+    assert_eq!(f.sources.len(), 1);
+    assert!((f.motion.z_mm - 500.0).abs() <= 0.5);
+}

@@ -1,0 +1,9 @@
+//! Dempster–Shafer fusion (paper, section 5): a general evidence-combination core, and the
+//! assignment and decision of Steps 2–5 over candidate poses.
+
+pub mod dempster;
+mod fuse;
+pub mod params;
+
+pub use fuse::{fuse, Decision, Evidence, FusedEstimate, FusionError, Source};
+pub use params::{ErrorModel, FusionMode, FusionParams, OdometrySource, SensorModel};

@@ -1,0 +1,145 @@
+//! The fusion's parameters (`[fusion]`): each sensor's error model (paper, Steps 3–4), the
+//! candidate grid (Step 2) and the mode.
+
+use dsloc_hal::problems::Problems;
+use serde::{Deserialize, Serialize};
+
+/// A Gaussian model of a sensor's error on one axis: estimate − truth ~ N(mean, sigma).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ErrorModel {
+    /// The bias: the error's mean.
+    pub mean: f64,
+    /// The error's standard deviation.
+    pub sigma: f64,
+}
+
+impl ErrorModel {
+    pub const fn new(mean: f64, sigma: f64) -> Self {
+        ErrorModel { mean, sigma }
+    }
+
+    /// Unnormalised density of the error `estimate − candidate`.
+    pub fn density(&self, estimate: f64, candidate: f64) -> f64 {
+        let z = (estimate - candidate - self.mean) / self.sigma;
+        (-0.5 * z * z).exp()
+    }
+
+    /// The candidate this model alone would choose: the estimate less the bias.
+    pub fn unbiased(&self, estimate: f64) -> f64 {
+        estimate - self.mean
+    }
+
+    fn check(&self, p: &mut Problems, key: &str) {
+        p.check(&format!("{key}.mean"), self.mean.is_finite(), "must be a finite number");
+        let s = self.sigma;
+        p.check(&format!("{key}.sigma"), s.is_finite() && s > 0.0, "must be > 0");
+    }
+}
+
+/// One sensor's error model on the three axes: Tz and Ty in mm, θ in degrees.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SensorModel {
+    pub tz_mm: ErrorModel,
+    pub ty_mm: ErrorModel,
+    pub theta_deg: ErrorModel,
+}
+
+impl SensorModel {
+    fn check(&self, p: &mut Problems, key: &str) {
+        self.tz_mm.check(p, &format!("{key}.tz_mm"));
+        self.ty_mm.check(p, &format!("{key}.ty_mm"));
+        self.theta_deg.check(p, &format!("{key}.theta_deg"));
+    }
+}
+
+/// How the candidates are laid out.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum FusionMode {
+    /// The paper: Tz and θ fused on candidate lines of their own, Ty combined from both
+    /// sensors weighted by 1 − U.
+    #[default]
+    Paper,
+    /// One candidate grid over (Tz, Ty, θ).
+    Joint,
+}
+
+/// The wheel odometry as an optional third source.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct OdometrySource {
+    pub enabled: bool,
+    /// Its uncertainty U: odometry slips, so it is weak evidence.
+    pub uncertainty: f64,
+    pub model: SensorModel,
+}
+
+/// `[fusion]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct FusionParams {
+    pub mode: FusionMode,
+    /// Candidate spacing on Tz and Ty, mm.
+    pub resolution_mm: f64,
+    /// Candidate spacing on θ, degrees.
+    pub resolution_deg: f64,
+    /// Candidates reach this many σ beyond the outermost estimate.
+    pub margin_sigmas: f64,
+    /// Joint mode: the grid is coarsened until it has at most this many candidates.
+    pub max_joint_candidates: usize,
+    /// TrICP's error model (paper, Step 3: Tz μ 16 mm σ 6 mm, θ μ 0.2° σ 2°).
+    pub laser: SensorModel,
+    /// SIFT's error model (paper, Step 4: Tz μ 7 mm σ 10 mm, θ μ 0.1° σ 1.7°).
+    pub vision: SensorModel,
+    pub odometry: OdometrySource,
+}
+
+impl Default for FusionParams {
+    fn default() -> Self {
+        FusionParams {
+            mode: FusionMode::Paper,
+            resolution_mm: 0.5,
+            resolution_deg: 0.02,
+            margin_sigmas: 3.0,
+            max_joint_candidates: 200_000,
+            laser: SensorModel {
+                tz_mm: ErrorModel::new(16.0, 6.0),
+                ty_mm: ErrorModel::new(0.0, 6.0),
+                theta_deg: ErrorModel::new(0.2, 2.0),
+            },
+            vision: SensorModel {
+                tz_mm: ErrorModel::new(7.0, 10.0),
+                ty_mm: ErrorModel::new(0.0, 10.0),
+                theta_deg: ErrorModel::new(0.1, 1.7),
+            },
+            odometry: OdometrySource {
+                enabled: false,
+                uncertainty: 0.7,
+                model: SensorModel {
+                    tz_mm: ErrorModel::new(0.0, 20.0),
+                    ty_mm: ErrorModel::new(0.0, 20.0),
+                    theta_deg: ErrorModel::new(0.0, 2.0),
+                },
+            },
+        }
+    }
+}
+
+impl FusionParams {
+    pub fn validate(&self, key_prefix: &str) -> Vec<(String, String)> {
+        let mut p = Problems::new(key_prefix);
+        let pos = |v: f64| v.is_finite() && v > 0.0;
+        p.check("resolution_mm", pos(self.resolution_mm), "must be > 0");
+        p.check("resolution_deg", pos(self.resolution_deg), "must be > 0");
+        p.check("margin_sigmas", pos(self.margin_sigmas), "must be > 0");
+        p.check("max_joint_candidates", self.max_joint_candidates >= 8, "must be >= 8");
+        self.laser.check(&mut p, "laser");
+        self.vision.check(&mut p, "vision");
+        let u = self.odometry.uncertainty;
+        p.check("odometry.uncertainty", (0.0..=1.0).contains(&u), "must be in [0, 1]");
+        self.odometry.model.check(&mut p, "odometry.model");
+        p.into_vec()
+    }
+}
