@@ -5,6 +5,7 @@ mod check_config;
 mod probe;
 mod render;
 mod route;
+mod route_maps;
 mod vision;
 
 use clap::{Parser, Subcommand};

@@ -3,6 +3,7 @@
 //! controller's pty), run the laser and the vision paths after every move, and compare their
 //! estimates with the ground truth.
 
+use super::route_maps::{FusedStep, RouteMaps};
 use crate::config::{Backend, Config};
 use crate::devices;
 use crate::laser::laser_step;
@@ -28,6 +29,9 @@ pub(super) struct RouteArgs {
     /// Run the simulated base this many times faster than real time.
     #[arg(long, default_value_t = 1.0)]
     speedup: f64,
+    /// Write the maps of the fusion, TrICP only and SIFT only here (PNG, SVG, PLY).
+    #[arg(long, default_value = "out/maps")]
+    maps: PathBuf,
 }
 
 fn parse_moves(s: &str) -> anyhow::Result<Vec<Move>> {
@@ -69,11 +73,14 @@ pub(super) fn run(args: &RouteArgs) -> anyhow::Result<()> {
     let pair = d.stereo.capture()?;
     let (mut model_view, _) =
         vision_step(None, &pair, &rectifier, Pose2::default(), &config.vision);
+    let mut maps = RouteMaps::new(Pose2::default(), truth.get(), &config.map);
+    maps.start(model_profile.as_ref(), model_view.as_ref());
     println!(
-        "step | move  | odometry Tz mm θ° | TrICP Tz mm θ°    error mm °     U    | SIFT Tz mm θ°     error mm °     inl   U"
+        "step | move  | odometry Tz mm θ° | TrICP Tz mm θ°    error mm °     U    | SIFT Tz mm θ°     error mm °     inl   U   | fusion Tz mm θ°   error mm °"
     );
     let mut laser_errors = Errors::default();
     let mut vision_errors = Errors::default();
+    let mut fused_errors = Errors::default();
     for (k, mv) in moves.iter().enumerate() {
         let before = truth.get();
         let odo = d.wheel.execute(*mv, Duration::from_secs(30))?;
@@ -105,10 +112,23 @@ pub(super) fn run(args: &RouteArgs) -> anyhow::Result<()> {
                 let cell = vision_errors.cell(&est.motion, &moved);
                 format!("{cell} {:>4} {:.2}", est.inliers, vision.uncertainty)
             }
-            Err(e) => short(&e.to_string()),
+            Err(e) => format!("{:<42}", short(&e.to_string())),
+        };
+        let fused = maps.step(
+            guess,
+            truth.get(),
+            &laser,
+            &vision,
+            profile.as_ref(),
+            view.as_ref(),
+            &config.fusion,
+        );
+        let fused_cell = match fused {
+            FusedStep::Fused(m) => fused_errors.cell(&m, &moved),
+            FusedStep::Failed(why) => short(&why),
         };
         println!(
-            "{k:>4} | {label:<5} | {:>7.1} {:>7.2}  | {laser_cell} | {vision_cell}",
+            "{k:>4} | {label:<5} | {:>7.1} {:>7.2}  | {laser_cell} | {vision_cell} | {fused_cell}",
             odo.dz_mm,
             odo.dtheta_rad.to_degrees(),
         );
@@ -118,6 +138,12 @@ pub(super) fn run(args: &RouteArgs) -> anyhow::Result<()> {
     }
     laser_errors.summary("TrICP", moves.len());
     vision_errors.summary("SIFT", moves.len());
+    fused_errors.summary("fusion", moves.len());
+    for (name, mm, deg) in maps.drift() {
+        println!("drift at the end, {name}: {mm:.1} mm, {deg:.2}°");
+    }
+    maps.write(&args.maps)?;
+    println!("maps: {}/maps.png (and .svg, *.ply)", args.maps.display());
     let end = truth.get();
     println!(
         "true end pose Z {:.0} mm, Y {:.0} mm, θ {:.1}°",

@@ -28,6 +28,8 @@ pub struct Config {
     pub calibration: CalibrationConfig,
     pub laser: crate::laser::LaserParams,
     pub vision: crate::vision::VisionParams,
+    pub fusion: crate::fusion::FusionParams,
+    pub map: crate::map::MapParams,
     /// Where the file was read from; relative paths inside it are relative to its folder.
     #[serde(skip)]
     pub source: Option<PathBuf>,

@@ -27,6 +27,8 @@ pub(super) fn validate(c: &Config) -> Vec<Problem> {
     p.extend(l.uncertainty.validate("laser.uncertainty"));
     stereo(&mut p, "calibration.stereo", &c.calibration.stereo);
     p.extend(c.vision.validate("vision"));
+    p.extend(c.fusion.validate("fusion"));
+    p.extend(c.map.validate("map"));
 
     if d.backend == Backend::Linux {
         let sizes = [
