@@ -40,7 +40,7 @@ run: build
 	    --out $(OUT)/render/pose$$i || exit 1; i=$$((i+1)); \
 	done
 	@echo "dsloc: renders written under $(OUT)/render/"
-	./target/release/dsloc sim route --config config/dsloc.toml --speedup 10
+	./target/release/dsloc sim route --config config/dsloc.toml --speedup 10 --maps $(OUT)/maps
 
 test: deps
 	$(CARGO) test --workspace
@@ -54,7 +54,7 @@ fmt:
 
 bench: deps
 	$(CARGO) bench -p dsloc-hal --bench render
-	$(CARGO) bench --bench laser_extract --bench tricp --bench vision
+	$(CARGO) bench --bench laser_extract --bench tricp --bench vision --bench fusion
 
 clean:
 	$(CARGO) clean

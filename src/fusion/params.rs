@@ -103,7 +103,7 @@ impl Default for FusionParams {
             resolution_mm: 0.5,
             resolution_deg: 0.02,
             margin_sigmas: 3.0,
-            max_joint_candidates: 200_000,
+            max_joint_candidates: 100_000,
             laser: SensorModel {
                 tz_mm: ErrorModel::new(16.0, 6.0),
                 ty_mm: ErrorModel::new(0.0, 6.0),
