@@ -25,6 +25,20 @@ impl ErrorModel {
         (-0.5 * z * z).exp()
     }
 
+    /// The model of measured errors (estimate − truth), as the paper fits its curves from
+    /// experiments: their mean and standard deviation, σ at least `min_sigma`. `None` for
+    /// fewer than two finite errors.
+    pub fn fit(errors: &[f64], min_sigma: f64) -> Option<ErrorModel> {
+        let finite: Vec<f64> = errors.iter().copied().filter(|e| e.is_finite()).collect();
+        if finite.len() < 2 {
+            return None;
+        }
+        let n = finite.len() as f64;
+        let mean = finite.iter().sum::<f64>() / n;
+        let var = finite.iter().map(|e| (e - mean).powi(2)).sum::<f64>() / (n - 1.0);
+        Some(ErrorModel { mean, sigma: var.sqrt().max(min_sigma) })
+    }
+
     /// The candidate this model alone would choose: the estimate less the bias.
     pub fn unbiased(&self, estimate: f64) -> f64 {
         estimate - self.mean
@@ -124,6 +138,20 @@ impl Default for FusionParams {
                 },
             },
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn fitting_gives_mean_and_deviation_with_a_floor() {
+        let m = ErrorModel::fit(&[1.0, 3.0, f64::NAN, 2.0], 0.1).unwrap();
+        assert!((m.mean - 2.0).abs() < 1e-12 && (m.sigma - 1.0).abs() < 1e-12);
+        assert_eq!(ErrorModel::fit(&[5.0, 5.0], 0.5), Some(ErrorModel::new(5.0, 0.5)));
+        assert_eq!(ErrorModel::fit(&[1.0], 0.1), None);
+        assert!(FusionParams::default().validate("fusion").is_empty());
     }
 }
 
