@@ -104,7 +104,8 @@ fn model_of(source: Source, params: &FusionParams) -> SensorModel {
     }
 }
 
-/// Evenly spaced candidates covering every source's unbiased estimate ± margin·σ.
+/// Evenly spaced candidates covering every source's unbiased estimate ± margin·σ, on the
+/// lattice of multiples of the step.
 struct Axis {
     start: f64,
     step: f64,
@@ -116,10 +117,12 @@ impl Axis {
         let lo = estimates.iter().map(|(e, m)| m.unbiased(*e) - margin * m.sigma);
         let hi = estimates.iter().map(|(e, m)| m.unbiased(*e) + margin * m.sigma);
         let (lo, hi) = (lo.fold(f64::INFINITY, f64::min), hi.fold(f64::NEG_INFINITY, f64::max));
-        let span = (hi - lo).max(0.0);
-        let step = resolution.max(span / most.max(2) as f64);
-        let count = (span / step).ceil() as usize + 1;
-        Axis { start: lo, step, count }
+        let step = resolution.max((hi - lo).max(0.0) / most.max(2) as f64);
+        // On the lattice of multiples of the step, so that where the winner falls does not
+        // depend on how far the margin reaches.
+        let start = (lo / step).floor() * step;
+        let count = ((hi - start) / step).ceil().max(0.0) as usize + 1;
+        Axis { start, step, count }
     }
 
     fn value(&self, i: usize) -> f64 {

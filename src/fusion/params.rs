@@ -141,20 +141,6 @@ impl Default for FusionParams {
     }
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn fitting_gives_mean_and_deviation_with_a_floor() {
-        let m = ErrorModel::fit(&[1.0, 3.0, f64::NAN, 2.0], 0.1).unwrap();
-        assert!((m.mean - 2.0).abs() < 1e-12 && (m.sigma - 1.0).abs() < 1e-12);
-        assert_eq!(ErrorModel::fit(&[5.0, 5.0], 0.5), Some(ErrorModel::new(5.0, 0.5)));
-        assert_eq!(ErrorModel::fit(&[1.0], 0.1), None);
-        assert!(FusionParams::default().validate("fusion").is_empty());
-    }
-}
-
 impl FusionParams {
     pub fn validate(&self, key_prefix: &str) -> Vec<(String, String)> {
         let mut p = Problems::new(key_prefix);
@@ -169,5 +155,19 @@ impl FusionParams {
         p.check("odometry.uncertainty", (0.0..=1.0).contains(&u), "must be in [0, 1]");
         self.odometry.model.check(&mut p, "odometry.model");
         p.into_vec()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn fitting_gives_mean_and_deviation_with_a_floor() {
+        let m = ErrorModel::fit(&[1.0, 3.0, f64::NAN, 2.0], 0.1).unwrap();
+        assert!((m.mean - 2.0).abs() < 1e-12 && (m.sigma - 1.0).abs() < 1e-12);
+        assert_eq!(ErrorModel::fit(&[5.0, 5.0], 0.5), Some(ErrorModel::new(5.0, 0.5)));
+        assert_eq!(ErrorModel::fit(&[1.0], 0.1), None);
+        assert!(FusionParams::default().validate("fusion").is_empty());
     }
 }
