@@ -40,7 +40,7 @@ run: build
 	    --out $(OUT)/render/pose$$i || exit 1; i=$$((i+1)); \
 	done
 	@echo "dsloc: renders written under $(OUT)/render/"
-	./target/release/dsloc sim route --config config/dsloc.toml --speedup 10 --maps $(OUT)/maps
+	./target/release/dsloc sim route --config config/sim-fitted.toml --speedup 10 --maps $(OUT)/maps
 
 test: deps
 	$(CARGO) test --workspace

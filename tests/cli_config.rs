@@ -38,6 +38,19 @@ fn the_shipped_config_checks_out() {
 }
 
 #[test]
+fn the_fitted_simulator_config_differs_from_the_defaults_only_in_the_fusion() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("config/sim-fitted.toml");
+    let out = dsloc(&["check-config", "--config", path.to_str().unwrap()]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let mut fitted = dsloc::config::Config::load(&path).unwrap();
+    let defaults = dsloc::config::Config::default();
+    assert_ne!(fitted.fusion, defaults.fusion);
+    fitted.fusion = defaults.fusion.clone();
+    fitted.source = None;
+    assert_eq!(fitted, defaults);
+}
+
+#[test]
 fn a_missing_file_fails_naming_it() {
     let o = dsloc(&["check-config", "--config", "/nonexistent/dsloc.toml"]);
     assert_eq!(o.status.code(), Some(1));

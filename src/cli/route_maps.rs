@@ -88,8 +88,11 @@ impl RouteMaps {
         view: Option<&StereoView>,
         params: &FusionParams,
     ) -> FusedStep {
-        let laser_motion = laser.estimate.as_ref().ok().map(|e| e.motion);
-        let vision_motion = vision.estimate.as_ref().ok().map(|e| e.motion);
+        // An estimate with U = 1 is no evidence: the method falls back on the odometry.
+        let laser_motion =
+            laser.estimate.as_ref().ok().filter(|_| laser.uncertainty < 1.0).map(|e| e.motion);
+        let vision_motion =
+            vision.estimate.as_ref().ok().filter(|_| vision.uncertainty < 1.0).map(|e| e.motion);
         let mut evidence = Vec::new();
         if let Some(m) = laser_motion {
             evidence.push(Evidence {

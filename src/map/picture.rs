@@ -212,14 +212,15 @@ impl Figure<'_, '_> {
             move |(x, y): (i32, i32)| Rectangle::new([(x, y - 4), (x + 12, y + 4)], c.filled())
         };
 
-        let dots = panel.laser.points().map(|p| Circle::new((p.z_mm, p.y_mm), 1, laser.filled()));
-        chart.draw_series(dots)?.label("laser map").legend(swatch(laser));
+        // Features first, small and light, so the laser map (the obstacles) stays visible.
         if let Some(features) = panel.features {
             let dots = features
                 .features()
-                .map(|f| Circle::new((f.position_mm.x, f.position_mm.y), 3, feature.filled()));
+                .map(|f| Circle::new((f.position_mm.x, f.position_mm.y), 1, feature.filled()));
             chart.draw_series(dots)?.label("SIFT feature map").legend(swatch(feature));
         }
+        let dots = panel.laser.points().map(|p| Circle::new((p.z_mm, p.y_mm), 2, laser.filled()));
+        chart.draw_series(dots)?.label("laser map").legend(swatch(laser));
         if let Some(truth_poses) = self.ground_truth {
             let line = truth_poses.iter().map(|p| (p.z_mm, p.y_mm));
             let dashed = DashedPathElement::new(line, 6, 5, truth.stroke_width(2));
