@@ -143,7 +143,7 @@ fn fuse_axis(
 ) -> Result<(f64, Decision, f64), FusionError> {
     let estimates: Vec<(f64, ErrorModel)> =
         sources.iter().map(|(e, m)| (value(e), model(m))).collect();
-    let axis = Axis::new(&estimates, resolution, params.margin_sigmas, 1_000_000);
+    let axis = Axis::new(&estimates, resolution, params.margin_sigmas, 200_000);
     let masses = sources
         .iter()
         .zip(&estimates)
