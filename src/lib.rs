@@ -12,4 +12,6 @@ pub mod fusion;
 pub mod heap;
 pub mod laser;
 pub mod map;
+pub mod planner;
+pub mod safety;
 pub mod vision;

@@ -30,6 +30,8 @@ pub struct Config {
     pub vision: crate::vision::VisionParams,
     pub fusion: crate::fusion::FusionParams,
     pub map: crate::map::MapParams,
+    pub planner: crate::planner::PlannerParams,
+    pub safety: crate::safety::SafetyParams,
     /// Where the file was read from; relative paths inside it are relative to its folder.
     #[serde(skip)]
     pub source: Option<PathBuf>,

@@ -29,6 +29,8 @@ pub(super) fn validate(c: &Config) -> Vec<Problem> {
     p.extend(c.vision.validate("vision"));
     p.extend(c.fusion.validate("fusion"));
     p.extend(c.map.validate("map"));
+    p.extend(c.planner.validate("planner"));
+    p.extend(c.safety.validate("safety"));
 
     if d.backend == Backend::Linux {
         let sizes = [
