@@ -10,6 +10,7 @@ pub mod dataset;
 pub mod devices;
 pub mod fusion;
 pub mod heap;
+pub mod ipc;
 pub mod laser;
 pub mod map;
 pub mod planner;

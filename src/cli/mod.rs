@@ -2,6 +2,7 @@
 //! non-zero exit code.
 
 mod check_config;
+mod echo;
 mod probe;
 mod render;
 mod route;
@@ -35,11 +36,22 @@ enum Command {
         #[command(subcommand)]
         command: SimCommand,
     },
+    /// Print what the daemon publishes over shared memory.
+    Echo {
+        #[command(subcommand)]
+        command: EchoCommand,
+    },
     /// The vision path on recorded data.
     Vision {
         #[command(subcommand)]
         command: VisionCommand,
     },
+}
+
+#[derive(Debug, Subcommand)]
+enum EchoCommand {
+    /// The fused poses (`dsloc/pose`), one line each.
+    Pose(echo::EchoArgs),
 }
 
 #[derive(Debug, Subcommand)]
@@ -71,6 +83,7 @@ pub fn main() -> ExitCode {
         Command::Sim { command: SimCommand::Render(args) } => render::run(&args),
         Command::Sim { command: SimCommand::Route(args) } => route::run(&args),
         Command::Vision { command: VisionCommand::Euroc(args) } => vision::run(&args),
+        Command::Echo { command: EchoCommand::Pose(args) } => echo::pose(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

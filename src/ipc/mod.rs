@@ -1,0 +1,59 @@
+//! The shared-memory interface (iceoryx2): the types other processes receive, and the ports.
+//!
+//! Types are `#[repr(C)]`, fixed-size and versioned, with an explicit iceoryx2 type name so that
+//! subscribers in other languages (the `iceoryx2` Python package, C++) can match them. Poses
+//! follow REP-103 at this boundary: metres, x forward (the paper's Z), y left, yaw CCW.
+
+mod pose;
+
+pub use pose::{PosePublisher, PoseStamped, PoseSubscriber, POSE_SERVICE};
+
+use iceoryx2::prelude::*;
+
+/// Version of the IPC types; bumped on any layout change.
+pub const IPC_VERSION: u32 = 1;
+
+/// Opening a node, a service or a port failed.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum IpcError {
+    /// The iceoryx2 prefix is not a valid file name.
+    #[error("iceoryx2 prefix {prefix:?}: {reason}")]
+    Prefix { prefix: String, reason: String },
+    /// The node could not be created (shared memory or the runtime directory refused).
+    #[error("iceoryx2 node: {0}")]
+    Node(String),
+    /// The service could not be opened or created (e.g. a different type under that name).
+    #[error("service {service}: {reason}")]
+    Service { service: String, reason: String },
+    /// The publisher or subscriber could not be created.
+    #[error("service {service}: port: {reason}")]
+    Port { service: String, reason: String },
+}
+
+/// Sending or receiving a sample failed.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum TransferError {
+    /// No sample memory could be loaned (the subscribers hold them all).
+    #[error("service {service}: loan: {reason}")]
+    Loan { service: String, reason: String },
+    /// The sample could not be delivered.
+    #[error("service {service}: send: {reason}")]
+    Send { service: String, reason: String },
+    /// Receiving failed.
+    #[error("service {service}: receive: {reason}")]
+    Receive { service: String, reason: String },
+}
+
+/// A node under `prefix` (every shared-memory resource's name starts with it; tests use their
+/// own). `None`: iceoryx2's default.
+pub(crate) fn node(prefix: Option<&str>) -> Result<Node<ipc::Service>, IpcError> {
+    let mut config = Config::default();
+    if let Some(p) = prefix {
+        config.global.prefix = FileName::new(p.as_bytes())
+            .map_err(|e| IpcError::Prefix { prefix: p.into(), reason: format!("{e:?}") })?;
+    }
+    NodeBuilder::new()
+        .config(&config)
+        .create::<ipc::Service>()
+        .map_err(|e| IpcError::Node(e.to_string()))
+}
