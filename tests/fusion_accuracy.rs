@@ -44,12 +44,12 @@ use dsloc_hal::sim::laser::{render_laser, LaserSimParams};
 use dsloc_hal::sim::stereo::{render_stereo, StereoSimParams};
 use dsloc_hal::sim::world::World;
 use dsloc_hal::{FrameMeta, LaserFrame, Pose2, Stamp, StereoFrame};
-use rand::{Rng, SeedableRng};
+use rand::SeedableRng;
 use rand_pcg::Pcg64;
 use std::time::Instant;
 
 mod support;
-use support::{lab_text, motion_of, substitute, ROUTE};
+use support::{lab_text, motion_of, odometry, substitute, ROUTE};
 
 /// Share of the current laser profile kept in the small-overlap regime (a middle window).
 const NARROW_SHARE: f64 = 0.12;
@@ -89,16 +89,6 @@ struct Step {
     vision: Option<Reading>,
     /// SIFT inliers (0 without an estimate).
     inliers: usize,
-}
-
-/// Odometry of `motion` as a slipping base reports it: 3 % of the distance per axis, 1.5°.
-fn odometry(motion: &Pose2, rng: &mut Pcg64) -> Pose2 {
-    let dist = motion.z_mm.abs().max(100.0);
-    Pose2::new(
-        motion.z_mm + rng.random_range(-0.03..0.03) * dist,
-        motion.y_mm + rng.random_range(-0.03..0.03) * dist,
-        motion.theta_rad + rng.random_range(-1.5f64..1.5).to_radians(),
-    )
 }
 
 /// The middle `share` of `profile`'s points, with the corners seen in that window only.

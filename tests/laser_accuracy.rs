@@ -14,11 +14,11 @@ use dsloc_hal::geometry::wrap_angle;
 use dsloc_hal::sim::laser::{render_laser, LaserSimParams};
 use dsloc_hal::sim::world::World;
 use dsloc_hal::{FrameMeta, LaserFrame, Pose2};
-use rand::{Rng, SeedableRng};
+use rand::SeedableRng;
 use rand_pcg::Pcg64;
 
 mod support;
-use support::{lab_path, motion_of, quantile, ROUTE};
+use support::{lab_path, motion_of, odometry, quantile, ROUTE};
 
 fn world() -> World {
     World::load(&lab_path()).unwrap()
@@ -49,12 +49,7 @@ fn trial(world: &World, start: Pose2, step: (char, f64), seed: u64, params: &Las
     let cur = profile(world, &end, seed, 1, params);
     // Odometry noise on the guess: 3 % of the distance per axis and 1.5° (a slipping base).
     let mut rng = Pcg64::seed_from_u64(seed);
-    let dist = motion.z_mm.abs().max(100.0);
-    let guess = Pose2::new(
-        motion.z_mm + rng.random_range(-0.03..0.03) * dist,
-        rng.random_range(-0.03..0.03) * dist,
-        motion.theta_rad + rng.random_range(-1.5f64..1.5).to_radians(),
-    );
+    let guess = odometry(&motion, &mut rng);
     let model = ModelTree::from_profile(&prev, &params.tricp).unwrap();
     let est = trimmed_icp(&model, &cur, guess, &params.tricp).unwrap();
     Trial {

@@ -24,7 +24,7 @@ use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64;
 
 mod support;
-use support::{lab_text, motion_of, quantile, substitute, ROUTE};
+use support::{lab_text, motion_of, odometry, quantile, substitute, ROUTE};
 
 /// The lab with every `features_per_m2` scaled by `factor`.
 fn scaled_lab(text: &str, factor: f64) -> World {
@@ -59,16 +59,6 @@ impl Camera<'_> {
 
 fn rectifier(params: &VisionParams) -> Rectifier {
     Rectifier::new(&dsloc_hal::sim::default_rig().stereo, &params.rectify).unwrap()
-}
-
-/// Odometry of `motion` as a slipping base reports it: 3 % of the distance per axis, 1.5°.
-fn odometry(motion: &Pose2, rng: &mut Pcg64) -> Pose2 {
-    let dist = motion.z_mm.abs().max(100.0);
-    Pose2::new(
-        motion.z_mm + rng.random_range(-0.03..0.03) * dist,
-        motion.y_mm + rng.random_range(-0.03..0.03) * dist,
-        motion.theta_rad + rng.random_range(-1.5f64..1.5).to_radians(),
-    )
 }
 
 /// One move and what the vision path made of it.

@@ -93,6 +93,10 @@ fn service(
         .map_err(|e| err(e.to_string()))
 }
 
+fn port_error(e: impl std::fmt::Display) -> IpcError {
+    IpcError::Port { service: POSE_SERVICE.into(), reason: e.to_string() }
+}
+
 /// Publishes on `dsloc/pose`.
 pub struct PosePublisher {
     _node: Node<ipc::Service>,
@@ -109,10 +113,7 @@ impl PosePublisher {
     /// Open (or create) the pose service under `prefix` and a publisher on it.
     pub fn create(prefix: Option<&str>) -> Result<Self, IpcError> {
         let node = node(prefix)?;
-        let publisher = service(&node)?
-            .publisher_builder()
-            .create()
-            .map_err(|e| IpcError::Port { service: POSE_SERVICE.into(), reason: e.to_string() })?;
+        let publisher = service(&node)?.publisher_builder().create().map_err(port_error)?;
         Ok(PosePublisher { _node: node, publisher })
     }
 
@@ -147,10 +148,7 @@ impl PoseSubscriber {
     /// Open (or create) the pose service under `prefix` and a subscriber on it.
     pub fn create(prefix: Option<&str>) -> Result<Self, IpcError> {
         let node = node(prefix)?;
-        let subscriber = service(&node)?
-            .subscriber_builder()
-            .create()
-            .map_err(|e| IpcError::Port { service: POSE_SERVICE.into(), reason: e.to_string() })?;
+        let subscriber = service(&node)?.subscriber_builder().create().map_err(port_error)?;
         Ok(PoseSubscriber { node, subscriber })
     }
 

@@ -3,6 +3,7 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use dsloc_hal::Pose2;
+use rand::Rng;
 use std::path::{Path, PathBuf};
 
 /// The lab route (config/worlds/lab.toml): `'T'` translate mm, `'R'` rotate degrees.
@@ -35,6 +36,16 @@ pub fn motion_of(step: (char, f64)) -> Pose2 {
         ('T', mm) => Pose2::new(mm, 0.0, 0.0),
         (_, deg) => Pose2::new(0.0, 0.0, deg.to_radians()),
     }
+}
+
+/// Odometry of `motion` as a slipping base reports it: 3 % of the distance per axis, 1.5°.
+pub fn odometry(motion: &Pose2, rng: &mut impl Rng) -> Pose2 {
+    let dist = motion.z_mm.abs().max(100.0);
+    Pose2::new(
+        motion.z_mm + rng.random_range(-0.03..0.03) * dist,
+        motion.y_mm + rng.random_range(-0.03..0.03) * dist,
+        motion.theta_rad + rng.random_range(-1.5f64..1.5).to_radians(),
+    )
 }
 
 pub fn lab_path() -> PathBuf {
