@@ -6,6 +6,7 @@
 
 pub mod cli;
 pub mod config;
+pub mod daemon;
 pub mod dataset;
 pub mod devices;
 pub mod fusion;
@@ -13,6 +14,8 @@ pub mod heap;
 pub mod ipc;
 pub mod laser;
 pub mod map;
+pub mod notify;
 pub mod planner;
+pub mod record;
 pub mod safety;
 pub mod vision;

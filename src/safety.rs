@@ -52,13 +52,11 @@ pub enum Refusal {
     OutOfBounds(#[from] MoveRefused),
 }
 
-/// `Ok` when `mv` may be commanded after the localization `fused`.
-pub fn may_move(
-    fused: &Result<FusedEstimate, FusionError>,
-    mv: &Move,
+/// The fused pose, when it is sure enough to move on (and to build on).
+pub fn trusted<'a>(
+    fused: &'a Result<FusedEstimate, FusionError>,
     safety: &SafetyParams,
-    planner: &PlannerParams,
-) -> Result<(), Refusal> {
+) -> Result<&'a FusedEstimate, Refusal> {
     let fused = fused.as_ref().map_err(|e| Refusal::NoLocalization(e.clone()))?;
     let frame_mass = fused.tz.frame_mass.max(fused.theta.frame_mass);
     // NaN refuses too.
@@ -69,6 +67,17 @@ pub fn may_move(
     if conflict.is_nan() || conflict > safety.max_conflict {
         return Err(Refusal::TooMuchConflict { conflict, limit: safety.max_conflict });
     }
+    Ok(fused)
+}
+
+/// `Ok` when `mv` may be commanded after the localization `fused`.
+pub fn may_move(
+    fused: &Result<FusedEstimate, FusionError>,
+    mv: &Move,
+    safety: &SafetyParams,
+    planner: &PlannerParams,
+) -> Result<(), Refusal> {
+    trusted(fused, safety)?;
     check_move(mv, planner)?;
     Ok(())
 }

@@ -38,14 +38,16 @@ fn the_shipped_config_checks_out() {
 }
 
 #[test]
-fn the_fitted_simulator_config_differs_from_the_defaults_only_in_the_fusion() {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("config/sim-fitted.toml");
+fn the_simulator_config_differs_from_the_defaults_only_in_the_fusion_and_the_route() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("config/sim.toml");
     let out = dsloc(&["check-config", "--config", path.to_str().unwrap()]);
     assert!(out.status.success(), "{}", stderr(&out));
     let mut fitted = dsloc::config::Config::load(&path).unwrap();
     let defaults = dsloc::config::Config::default();
     assert_ne!(fitted.fusion, defaults.fusion);
+    assert!(fitted.daemon.exit_when_done && !fitted.daemon.route.waypoints.is_empty());
     fitted.fusion = defaults.fusion.clone();
+    fitted.daemon = defaults.daemon.clone();
     fitted.source = None;
     assert_eq!(fitted, defaults);
 }

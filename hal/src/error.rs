@@ -23,6 +23,8 @@ pub enum ErrorKind {
     PermissionDenied,
     /// The device cannot do what the configuration asks (size, pixel format, baud rate).
     Unsupported,
+    /// The host cut the request short (shutdown); not a device fault.
+    Interrupted,
     /// Any other operating-system failure.
     Other,
 }
@@ -38,6 +40,7 @@ impl fmt::Display for ErrorKind {
             ErrorKind::NotFound => "not found",
             ErrorKind::PermissionDenied => "permission denied",
             ErrorKind::Unsupported => "unsupported",
+            ErrorKind::Interrupted => "interrupted",
             ErrorKind::Other => "other",
         };
         f.write_str(s)
@@ -176,6 +179,9 @@ pub enum WheelError {
     /// The port cannot be configured as asked (baud rate, settings).
     #[error("wheel controller {port}: unsupported: {reason}")]
     Unsupported { port: String, reason: String },
+    /// The host aborted the move (shutdown); the base was told to stop.
+    #[error("wheel controller {port}: move aborted by the host; stop sent")]
+    Interrupted { port: String },
     /// Any other I/O failure.
     #[error("wheel controller {port}: {source}")]
     Io {
@@ -197,6 +203,7 @@ impl WheelError {
             WheelError::Busy { .. } => ErrorKind::Busy,
             WheelError::Rejected { .. } => ErrorKind::Rejected,
             WheelError::Unsupported { .. } => ErrorKind::Unsupported,
+            WheelError::Interrupted { .. } => ErrorKind::Interrupted,
             WheelError::Io { source, .. } => ErrorKind::from_io(source),
         }
     }
@@ -212,6 +219,7 @@ impl WheelError {
             | WheelError::Busy { port }
             | WheelError::Rejected { port, .. }
             | WheelError::Unsupported { port, .. }
+            | WheelError::Interrupted { port }
             | WheelError::Io { port, .. } => port,
         }
     }

@@ -112,6 +112,11 @@ impl<W: WheelController> SharedWheel<W> {
         }
     }
 
+    /// Run `f` on the controller itself (e.g. to reconnect it), holding the lock.
+    pub fn with<R>(&self, f: impl FnOnce(&mut W) -> R) -> Result<R, WheelError> {
+        Ok(f(&mut *self.lock()?))
+    }
+
     fn lock(&self) -> Result<std::sync::MutexGuard<'_, W>, WheelError> {
         self.inner.lock().map_err(|_| WheelError::Disconnected {
             port: self.name.clone(),

@@ -7,6 +7,7 @@ mod probe;
 mod render;
 mod route;
 mod route_maps;
+mod run;
 mod vision;
 
 use clap::{Parser, Subcommand};
@@ -29,6 +30,8 @@ enum Command {
         #[arg(long, default_value = "/etc/dsloc/dsloc.toml")]
         config: PathBuf,
     },
+    /// The daemon: localize, publish the pose over shared memory, move toward the goals.
+    Run(run::RunArgs),
     /// List the V4L2 capture devices (with their formats) and the serial ports of this machine.
     Probe,
     /// The simulated robot.
@@ -79,6 +82,7 @@ pub fn main() -> ExitCode {
     }
     let result = match cli.command {
         Command::CheckConfig { config } => check_config::run(&config),
+        Command::Run(args) => run::run(&args),
         Command::Probe => probe::run(),
         Command::Sim { command: SimCommand::Render(args) } => render::run(&args),
         Command::Sim { command: SimCommand::Route(args) } => route::run(&args),

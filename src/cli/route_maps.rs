@@ -1,7 +1,8 @@
 //! The maps of a simulated route, one per method (fusion, TrICP only, SIFT only), as in the
 //! paper's Fig. 9, with the simulator's ground truth.
 
-use crate::fusion::{fuse, Evidence, FusionParams, Source};
+use crate::daemon::step_evidence;
+use crate::fusion::{fuse, FusionParams};
 use crate::laser::{LaserEvidence, Profile};
 use crate::map::{write_picture, FeatureMap, LaserMap, MapParams, Panel, PictureStyle};
 use crate::vision::{StereoView, VisionEvidence};
@@ -93,25 +94,7 @@ impl RouteMaps {
             laser.estimate.as_ref().ok().filter(|_| laser.uncertainty < 1.0).map(|e| e.motion);
         let vision_motion =
             vision.estimate.as_ref().ok().filter(|_| vision.uncertainty < 1.0).map(|e| e.motion);
-        let mut evidence = Vec::new();
-        if let Some(m) = laser_motion {
-            evidence.push(Evidence {
-                source: Source::Laser,
-                motion: m,
-                uncertainty: laser.uncertainty,
-            });
-        }
-        if let Some(m) = vision_motion {
-            evidence.push(Evidence {
-                source: Source::Vision,
-                motion: m,
-                uncertainty: vision.uncertainty,
-            });
-        }
-        if params.odometry.enabled {
-            let u = params.odometry.uncertainty;
-            evidence.push(Evidence { source: Source::Odometry, motion: odometry, uncertainty: u });
-        }
+        let evidence = step_evidence(laser, vision, odometry, params).evidence;
         let fused = fuse(&evidence, params);
         let [f, l, s] = &mut self.tracks;
         f.step(fused.as_ref().map_or(odometry, |e| e.motion), profile, view);

@@ -32,6 +32,7 @@ pub struct Config {
     pub map: crate::map::MapParams,
     pub planner: crate::planner::PlannerParams,
     pub safety: crate::safety::SafetyParams,
+    pub daemon: crate::daemon::DaemonParams,
     /// Where the file was read from; relative paths inside it are relative to its folder.
     #[serde(skip)]
     pub source: Option<PathBuf>,

@@ -3,7 +3,9 @@
 
 pub mod dempster;
 mod fuse;
+mod gate;
 pub mod params;
 
+pub use gate::{gate, Gated};
 pub use fuse::{fuse, Decision, Evidence, FusedEstimate, FusionError, Source};
 pub use params::{ErrorModel, FusionMode, FusionParams, OdometrySource, SensorModel};

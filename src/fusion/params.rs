@@ -103,6 +103,9 @@ pub struct FusionParams {
     pub margin_sigmas: f64,
     /// Joint mode: the grid is coarsened until it has at most this many candidates.
     pub max_joint_candidates: usize,
+    /// An estimate farther than this many σ of the odometry's error model from the move's
+    /// odometry, on any axis, is taken for a false match and left out (0: no gate).
+    pub gate_sigmas: f64,
     /// TrICP's error model (paper, Step 3: Tz μ 16 mm σ 6 mm, θ μ 0.2° σ 2°).
     pub laser: SensorModel,
     /// SIFT's error model (paper, Step 4: Tz μ 7 mm σ 10 mm, θ μ 0.1° σ 1.7°).
@@ -118,6 +121,7 @@ impl Default for FusionParams {
             resolution_deg: 0.02,
             margin_sigmas: 3.0,
             max_joint_candidates: 100_000,
+            gate_sigmas: 5.0,
             laser: SensorModel {
                 tz_mm: ErrorModel::new(16.0, 6.0),
                 ty_mm: ErrorModel::new(0.0, 6.0),
@@ -149,6 +153,8 @@ impl FusionParams {
         p.check("resolution_deg", pos(self.resolution_deg), "must be > 0");
         p.check("margin_sigmas", pos(self.margin_sigmas), "must be > 0");
         p.check("max_joint_candidates", self.max_joint_candidates >= 8, "must be >= 8");
+        let g = self.gate_sigmas;
+        p.check("gate_sigmas", g == 0.0 || (g.is_finite() && g >= 2.0), "must be 0 (off) or >= 2");
         self.laser.check(&mut p, "laser");
         self.vision.check(&mut p, "vision");
         let u = self.odometry.uncertainty;

@@ -3,15 +3,33 @@
 //! Types are `#[repr(C)]`, fixed-size and versioned, with an explicit iceoryx2 type name so that
 //! subscribers in other languages (the `iceoryx2` Python package, C++) can match them. Poses
 //! follow REP-103 at this boundary: metres, x forward (the paper's Z), y left, yaw CCW.
+//! docs/ipc.md describes every service.
 
+mod frame;
+mod goal;
+mod port;
 mod pose;
+mod status;
+mod step;
+pub mod text;
 
+pub use frame::{
+    FrameHeader, FramePublisher, FrameSubscriber, LASER_FRAME_SERVICE, STEREO_FRAME_SERVICE,
+};
+pub use goal::{GoalRequest, GOAL_SERVICE};
+pub use port::{Ipc, TopicPublisher, TopicSubscriber};
 pub use pose::{PosePublisher, PoseStamped, PoseSubscriber, POSE_SERVICE};
-
-use iceoryx2::prelude::*;
+pub use status::{DaemonState, StatusReport, STATUS_SERVICE};
+pub use step::{SensorReport, StepReport, STEP_SERVICE};
 
 /// Version of the IPC types; bumped on any layout change.
 pub const IPC_VERSION: u32 = 1;
+
+/// A fixed-size type published on one service.
+pub trait Topic: Copy + std::fmt::Debug + iceoryx2::prelude::ZeroCopySend + Send + 'static {
+    /// The service name, e.g. `dsloc/pose`.
+    const SERVICE: &'static str;
+}
 
 /// Opening a node, a service or a port failed.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
@@ -42,18 +60,7 @@ pub enum TransferError {
     /// Receiving failed.
     #[error("service {service}: receive: {reason}")]
     Receive { service: String, reason: String },
-}
-
-/// A node under `prefix` (every shared-memory resource's name starts with it; tests use their
-/// own). `None`: iceoryx2's default.
-pub(crate) fn node(prefix: Option<&str>) -> Result<Node<ipc::Service>, IpcError> {
-    let mut config = Config::default();
-    if let Some(p) = prefix {
-        config.global.prefix = FileName::new(p.as_bytes())
-            .map_err(|e| IpcError::Prefix { prefix: p.into(), reason: format!("{e:?}") })?;
-    }
-    NodeBuilder::new()
-        .config(&config)
-        .create::<ipc::Service>()
-        .map_err(|e| IpcError::Node(e.to_string()))
+    /// A sample arrived that does not fit its type (wrong version, wrong size).
+    #[error("service {service}: bad sample: {reason}")]
+    BadSample { service: String, reason: String },
 }

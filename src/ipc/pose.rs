@@ -1,16 +1,16 @@
 //! `dsloc/pose`: the fused pose in the map frame, with its covariance.
 
-use super::{node, IpcError, TransferError, IPC_VERSION};
+use super::{
+    text, Ipc, IpcError, Topic, TopicPublisher, TopicSubscriber, TransferError, IPC_VERSION,
+};
 use dsloc_hal::Pose2;
-use iceoryx2::port::publisher::Publisher;
-use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::*;
 use nalgebra::Matrix3;
 
 /// The pose service's name.
 pub const POSE_SERVICE: &str = "dsloc/pose";
 
-/// A stamped pose, as published. `#[repr(C)]`; 128 bytes.
+/// A stamped pose, as published. `#[repr(C)]`; 136 bytes.
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
 #[repr(C)]
 #[type_name("dsloc_PoseStamped_v1")]
@@ -46,8 +46,7 @@ impl PoseStamped {
         covariance: &Matrix3<f64>,
         flags: u32,
     ) -> Self {
-        let mut frame_id = [0u8; 16];
-        frame_id[..3].copy_from_slice(b"map");
+        let frame_id = text::fixed("map");
         let scale = [1e-3, 1e-3, 1.0]; // mm → m on the position rows and columns
         let mut cov = [0.0; 9];
         for (i, c) in cov.iter_mut().enumerate() {
@@ -74,93 +73,57 @@ impl PoseStamped {
 
     /// The frame id as text.
     pub fn frame(&self) -> &str {
-        let end = self.frame_id.iter().position(|&b| b == 0).unwrap_or(self.frame_id.len());
-        std::str::from_utf8(self.frame_id.get(..end).unwrap_or_default()).unwrap_or("")
+        text::read(&self.frame_id)
     }
 }
 
-fn service(
-    node: &Node<ipc::Service>,
-) -> Result<
-    iceoryx2::service::port_factory::publish_subscribe::PortFactory<ipc::Service, PoseStamped, ()>,
-    IpcError,
-> {
-    let err = |reason: String| IpcError::Service { service: POSE_SERVICE.into(), reason };
-    let name: ServiceName = POSE_SERVICE.try_into().map_err(|e| err(format!("{e:?}")))?;
-    node.service_builder(&name)
-        .publish_subscribe::<PoseStamped>()
-        .open_or_create()
-        .map_err(|e| err(e.to_string()))
+impl Topic for PoseStamped {
+    const SERVICE: &'static str = POSE_SERVICE;
 }
 
-fn port_error(e: impl std::fmt::Display) -> IpcError {
-    IpcError::Port { service: POSE_SERVICE.into(), reason: e.to_string() }
-}
-
-/// Publishes on `dsloc/pose`.
+/// Publishes on `dsloc/pose`, on a node of its own.
+#[derive(Debug)]
 pub struct PosePublisher {
-    _node: Node<ipc::Service>,
-    publisher: Publisher<ipc::Service, PoseStamped, ()>,
-}
-
-impl std::fmt::Debug for PosePublisher {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str("PosePublisher")
-    }
+    _ipc: Ipc,
+    port: TopicPublisher<PoseStamped>,
 }
 
 impl PosePublisher {
     /// Open (or create) the pose service under `prefix` and a publisher on it.
     pub fn create(prefix: Option<&str>) -> Result<Self, IpcError> {
-        let node = node(prefix)?;
-        let publisher = service(&node)?.publisher_builder().create().map_err(port_error)?;
-        Ok(PosePublisher { _node: node, publisher })
+        let ipc = Ipc::open(prefix)?;
+        let port = ipc.publisher()?;
+        Ok(PosePublisher { _ipc: ipc, port })
     }
 
     /// Send one pose to every subscriber (zero-copy).
     pub fn publish(&self, pose: PoseStamped) -> Result<(), TransferError> {
-        let service = || POSE_SERVICE.to_string();
-        let sample = self
-            .publisher
-            .loan_uninit()
-            .map_err(|e| TransferError::Loan { service: service(), reason: e.to_string() })?;
-        sample
-            .write_payload(pose)
-            .send()
-            .map_err(|e| TransferError::Send { service: service(), reason: e.to_string() })?;
-        Ok(())
+        self.port.publish(pose)
     }
 }
 
-/// Receives from `dsloc/pose`.
+/// Receives from `dsloc/pose`, on a node of its own.
+#[derive(Debug)]
 pub struct PoseSubscriber {
-    node: Node<ipc::Service>,
-    subscriber: Subscriber<ipc::Service, PoseStamped, ()>,
-}
-
-impl std::fmt::Debug for PoseSubscriber {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str("PoseSubscriber")
-    }
+    ipc: Ipc,
+    port: TopicSubscriber<PoseStamped>,
 }
 
 impl PoseSubscriber {
     /// Open (or create) the pose service under `prefix` and a subscriber on it.
     pub fn create(prefix: Option<&str>) -> Result<Self, IpcError> {
-        let node = node(prefix)?;
-        let subscriber = service(&node)?.subscriber_builder().create().map_err(port_error)?;
-        Ok(PoseSubscriber { node, subscriber })
+        let ipc = Ipc::open(prefix)?;
+        let port = ipc.subscriber()?;
+        Ok(PoseSubscriber { ipc, port })
     }
 
     /// The next pose, if one has arrived.
     pub fn try_receive(&self) -> Result<Option<PoseStamped>, TransferError> {
-        self.subscriber.receive().map(|s| s.map(|sample| *sample)).map_err(|e| {
-            TransferError::Receive { service: POSE_SERVICE.into(), reason: e.to_string() }
-        })
+        self.port.try_receive()
     }
 
     /// Wait up to `cycle` (false when the process was asked to stop: SIGINT / SIGTERM).
     pub fn wait(&self, cycle: std::time::Duration) -> bool {
-        self.node.wait(cycle).is_ok()
+        self.ipc.wait(cycle)
     }
 }

@@ -13,6 +13,9 @@ pub enum LaserFailure {
     /// The frame gave no usable profile (blank, saturated, no stripe, too few points...).
     #[error(transparent)]
     Profile(#[from] LaserError),
+    /// The camera gave no frame for the step (the capture's error).
+    #[error("no laser frame: {0}")]
+    NoFrame(String),
     /// There is no previous profile to match against (the first step).
     #[error("no previous laser profile to match against")]
     NoModel,

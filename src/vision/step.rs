@@ -25,6 +25,9 @@ pub enum VisionFailure {
     /// Features, but none matched between the two images of the pair.
     #[error("no stereo landmarks from {left} left and {right} right features")]
     NoLandmarks { left: usize, right: usize },
+    /// The cameras gave no pair for the step (the capture's error).
+    #[error("no stereo pair: {0}")]
+    NoFrame(String),
     /// There is no previous view to match against (the first step).
     #[error("no previous stereo view to match against")]
     NoPreviousView,

@@ -7,12 +7,16 @@ use super::protocol::{Command, OdoFields, ReplyBody, StateWord, MAX_ROTATE_RAD, 
 use crate::error::WheelError;
 use crate::frame::Stamp;
 use crate::wheel::{Move, Odometry, WheelController, WheelState, WheelStatus};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 /// The wheel controller on a serial port, speaking the dsloc line protocol.
 pub struct SerialWheelController {
     cfg: SerialConfig,
     link: Link,
+    /// Set by another thread (on shutdown): a running move is stopped and fails.
+    abort: Option<Arc<AtomicBool>>,
 }
 
 impl std::fmt::Debug for SerialWheelController {
@@ -30,7 +34,17 @@ impl SerialWheelController {
     /// Open the port named in `cfg` (8N1). Fails at once when the port does not exist; does
     /// not talk to the controller yet.
     pub fn open(cfg: &SerialConfig) -> Result<Self, WheelError> {
-        Ok(SerialWheelController { cfg: cfg.clone(), link: Link::open(cfg)? })
+        Ok(SerialWheelController { cfg: cfg.clone(), link: Link::open(cfg)?, abort: None })
+    }
+
+    /// When `flag` becomes true, a running [`WheelController::execute`] sends a stop and
+    /// returns [`WheelError::Interrupted`] within one heartbeat interval; no new move starts.
+    pub fn set_abort(&mut self, flag: Arc<AtomicBool>) {
+        self.abort = Some(flag);
+    }
+
+    fn aborted(&self) -> bool {
+        self.abort.as_ref().is_some_and(|f| f.load(Ordering::SeqCst))
     }
 
     /// Close and reopen the port (after [`WheelError::Disconnected`]); the controller
@@ -156,6 +170,10 @@ impl SerialWheelController {
                     return result;
                 }
             }
+            if self.aborted() {
+                self.expect_ok(Command::Stop)?;
+                return Err(WheelError::Interrupted { port: self.cfg.port.clone() });
+            }
             let now = Instant::now();
             if now >= deadline {
                 return Err(self.link.no_reply("DN", timeout));
@@ -202,6 +220,9 @@ impl WheelController for SerialWheelController {
                 code: "RANGE".into(),
                 message: format!("{mv:?} is outside ±{limit} or not finite"),
             });
+        }
+        if self.aborted() {
+            return Err(WheelError::Interrupted { port: self.cfg.port.clone() });
         }
         let result = self.run_move(cmd, timeout);
         self.link.active_move = None;

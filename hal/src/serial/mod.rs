@@ -8,7 +8,7 @@ mod link;
 pub mod protocol;
 pub mod wire;
 
-pub use config::SerialConfig;
+pub use config::{SerialConfig, CONTROLLER_WATCHDOG_MS};
 pub use driver::SerialWheelController;
 pub use line::LineAssembler;
 pub use protocol::{Command, ProtocolError, Reply, ReplyBody};

@@ -1,0 +1,136 @@
+//! The goals the robot pursues, in order: the configured route, then goals received on
+//! `dsloc/goal`. The planner turns the current goal into the next move from each fused pose.
+
+use super::params::{parse_move, RouteParams};
+use crate::planner::{next_move, Plan, PlannerParams};
+use dsloc_hal::{Move, Pose2};
+use std::collections::VecDeque;
+
+/// One goal.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Goal {
+    /// Reach a pose of the map frame; its heading too when `use_heading`.
+    Pose { pose: Pose2, use_heading: bool },
+    /// Make one fixed move (open loop, still only on a trusted localization).
+    Move(Move),
+}
+
+/// The queue of goals.
+#[derive(Debug, Clone, Default)]
+pub struct Mission {
+    goals: VecDeque<Goal>,
+}
+
+/// What the mission asks for next.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Next {
+    Move(Move),
+    /// No goal left.
+    Done,
+}
+
+impl Mission {
+    /// The route of the configuration (moves that do not parse are skipped: the configuration
+    /// check reports them).
+    pub fn from_route(route: &RouteParams) -> Mission {
+        let mut goals: VecDeque<Goal> = route
+            .waypoints
+            .iter()
+            .map(|w| {
+                let (pose, use_heading) = w.goal();
+                Goal::Pose { pose, use_heading }
+            })
+            .collect();
+        goals.extend(route.moves.iter().filter_map(|m| parse_move(m).ok()).map(Goal::Move));
+        Mission { goals }
+    }
+
+    pub fn push(&mut self, goal: Goal) {
+        self.goals.push_back(goal);
+    }
+
+    /// Drop every goal.
+    pub fn cancel(&mut self) {
+        self.goals.clear();
+    }
+
+    /// The goal being pursued.
+    pub fn current(&self) -> Option<&Goal> {
+        self.goals.front()
+    }
+
+    /// Goals after the current one.
+    pub fn queued(&self) -> usize {
+        self.goals.len().saturating_sub(1)
+    }
+
+    /// The next move from `pose`; reached goals are dropped (with `reached` told of each), a
+    /// fixed move is dropped once handed out.
+    pub fn next(
+        &mut self,
+        pose: &Pose2,
+        params: &PlannerParams,
+        mut reached: impl FnMut(&Goal),
+    ) -> Next {
+        while let Some(goal) = self.goals.front().copied() {
+            match goal {
+                Goal::Move(mv) => {
+                    self.goals.pop_front();
+                    return Next::Move(mv);
+                }
+                Goal::Pose { pose: target, use_heading } => {
+                    // Without a heading the current one is as good as any.
+                    let theta = if use_heading { target.theta_rad } else { pose.theta_rad };
+                    let target = Pose2::new(target.z_mm, target.y_mm, theta);
+                    match next_move(pose, &target, params) {
+                        Plan::Move(mv) => return Next::Move(mv),
+                        Plan::Arrived => {
+                            reached(&goal);
+                            self.goals.pop_front();
+                        }
+                    }
+                }
+            }
+        }
+        Next::Done
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::daemon::Waypoint;
+
+    #[test]
+    fn waypoints_then_moves_in_order_and_reached_goals_drop() {
+        let route = RouteParams {
+            waypoints: vec![Waypoint { z_mm: 600.0, y_mm: 0.0, theta_deg: None }],
+            moves: vec!["R20".into()],
+        };
+        let mut m = Mission::from_route(&route);
+        let p = PlannerParams::default();
+        let mut reached = 0;
+        assert_eq!(
+            m.next(&Pose2::default(), &p, |_| reached += 1),
+            Next::Move(Move::Translate { mm: 600.0 })
+        );
+        let there = Pose2::new(590.0, 3.0, 0.01);
+        let rotate = m.next(&there, &p, |_| reached += 1);
+        assert_eq!(rotate, Next::Move(Move::Rotate { rad: 20f64.to_radians() }));
+        assert_eq!(reached, 1);
+        assert_eq!(m.next(&there, &p, |_| reached += 1), Next::Done);
+    }
+
+    #[test]
+    fn a_heading_goal_turns_at_the_end_and_cancel_empties() {
+        let mut m = Mission::default();
+        m.push(Goal::Pose { pose: Pose2::new(0.0, 0.0, 90f64.to_radians()), use_heading: true });
+        let p = PlannerParams::default();
+        match m.next(&Pose2::default(), &p, |_| {}) {
+            Next::Move(Move::Rotate { rad }) => assert!((rad.to_degrees() - 40.0).abs() < 1e-9),
+            other => panic!("{other:?}"),
+        }
+        m.cancel();
+        assert_eq!(m.next(&Pose2::default(), &p, |_| {}), Next::Done);
+    }
+}

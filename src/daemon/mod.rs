@@ -1,0 +1,19 @@
+//! The daemon: the step-wise localize-then-move loop over the devices, its shared-memory
+//! services, and the pieces it is made of.
+
+mod capture;
+mod localizer;
+mod mission;
+mod params;
+mod report;
+mod run;
+mod supervisor;
+
+pub use capture::CaptureStartError;
+pub use localizer::{step_evidence, Frames, Localized, Localizer, StepEvidence};
+pub use mission::{Goal, Mission, Next};
+pub use params::{parse_move, DaemonParams, RouteParams, Waypoint};
+pub use run::{
+    prepare, run, run_on, DaemonError, NoObserver, Observer, Outcome, RunOptions, StepEvent,
+};
+pub use supervisor::STALL_EXIT_CODE;

@@ -1,0 +1,482 @@
+//! Recording and replay: every frame, odometry, estimate and pose of a run in one MCAP file.
+//!
+//! [`Recorder`] writes, [`Recording`] reads back. The file opens in the Foxglove app as it is:
+//! images, poses and laser profiles use Foxglove's well-known protobuf schemas (from the
+//! `foxglove` crate), and everything Foxglove has no schema for is JSON with a JSON schema of
+//! ours, named `dsloc.*`. The reader rebuilds what was written bit for bit, so that a replay
+//! re-runs the localization offline exactly as it ran on the robot.
+//!
+//! # Topics
+//!
+//! | topic | schema (encoding) | what |
+//! |---|---|---|
+//! | `/laser/frame` | `dsloc.LaserFrame` (json) | seq, stamp and whether a laser-off image follows |
+//! | `/laser/image` | `foxglove.RawImage` (protobuf) | the laser-on image, `mono8`, frame `laser_camera` |
+//! | `/laser/image_off` | `foxglove.RawImage` (protobuf) | the laser-off image, where the device has one |
+//! | `/stereo/frame` | `dsloc.StereoFrame` (json) | seq and both images' stamps |
+//! | `/stereo/left`, `/stereo/right` | `foxglove.RawImage` (protobuf) | the pair, `mono8` |
+//! | `/odometry` | `dsloc.Odometry` (json) | the commanded move and what the encoders measured |
+//! | `/pose/exact` | `dsloc.Pose` (json) | a pose in the robot's units (mm, rad) and its flags |
+//! | `/pose` | `foxglove.PoseInFrame` (protobuf) | the same pose in frame `map`, metres (REP-103) |
+//! | `/laser/points` | `foxglove.PointCloud` (protobuf) | a laser profile in frame `base_link`, metres |
+//! | any other | `dsloc.Json` (json) | free JSON, e.g. each step's report ([`Recorder::json`]) |
+//!
+//! A frame is one `dsloc.*Frame` message followed at once by its images; the images carry the
+//! pixels, the JSON message the exact sequence number and stamps. Every message's MCAP log time
+//! (and publish time) is the device stamp it carries, in nanoseconds of the device's monotonic
+//! clock, so Foxglove's timeline is the robot's. `/pose` and `/laser/points` are for viewing
+//! only: the reader skips them (the exact pose is `/pose/exact`), as it skips channels of other
+//! writers.
+//!
+//! Floating-point values round-trip exactly: JSON numbers are written in the shortest form that
+//! parses back to the same `f64` (serde_json with `float_roundtrip`), and the non-finite values
+//! JSON has no number for are written as the strings `"inf"`, `"-inf"`, `"NaN"` and, for a NaN
+//! other than the default one, `"NaN(0x…)"` with its bits.
+//!
+//! # Versions
+//!
+//! The file starts with an MCAP metadata record named `dsloc` whose `version` is
+//! [`FORMAT_VERSION`]; the reader refuses files without it or with another version.
+//!
+//! # Crashes
+//!
+//! Chunks are compressed in memory and written whole when they end: at
+//! [`Recorder::flush`] (the daemon flushes after every step) or when one reaches
+//! [`CHUNK_SIZE`]. Everything written before the last flush is in complete chunks in the
+//! kernel's hands and survives a SIGKILL of the process (not a power loss: flushing does not
+//! fsync, which could stall the loop on slow storage; [`Recorder::finish`] does). A file whose
+//! writer died has no summary and no footer and may end inside a chunk; [`Recording::events`]
+//! delivers every event of every complete chunk, then ends with [`RecordError::Truncated`].
+
+mod reader;
+mod writer;
+
+#[cfg(test)]
+mod tests;
+
+pub use reader::Recording;
+pub use writer::Recorder;
+
+use dsloc_hal::{LaserFrame, Move, Odometry, Pose2, Stamp, StereoFrame};
+use serde::{Deserialize, Serialize};
+use std::path::PathBuf;
+
+/// Version of the recording format, in the file's `dsloc` metadata record.
+pub const FORMAT_VERSION: u32 = 1;
+
+/// Uncompressed size at which a chunk ends without a flush (one step is ≈ 1.2 MB).
+pub const CHUNK_SIZE: u64 = 8 << 20;
+
+/// Topic of the laser frames' sequence numbers and stamps (`dsloc.LaserFrame`).
+pub const LASER_FRAME_TOPIC: &str = "/laser/frame";
+/// Topic of the laser-on images (`foxglove.RawImage`).
+pub const LASER_IMAGE_TOPIC: &str = "/laser/image";
+/// Topic of the laser-off images (`foxglove.RawImage`).
+pub const LASER_IMAGE_OFF_TOPIC: &str = "/laser/image_off";
+/// Topic of the stereo pairs' sequence numbers and stamps (`dsloc.StereoFrame`).
+pub const STEREO_FRAME_TOPIC: &str = "/stereo/frame";
+/// Topic of the left stereo images (`foxglove.RawImage`).
+pub const STEREO_LEFT_TOPIC: &str = "/stereo/left";
+/// Topic of the right stereo images (`foxglove.RawImage`).
+pub const STEREO_RIGHT_TOPIC: &str = "/stereo/right";
+/// Topic of the moves and their odometry (`dsloc.Odometry`).
+pub const ODOMETRY_TOPIC: &str = "/odometry";
+/// Topic of the poses in mm and rad, with their flags (`dsloc.Pose`).
+pub const POSE_EXACT_TOPIC: &str = "/pose/exact";
+/// Topic of the poses for Foxglove (`foxglove.PoseInFrame`, frame `map`, metres).
+pub const POSE_TOPIC: &str = "/pose";
+/// Topic of the laser profiles for Foxglove (`foxglove.PointCloud`, frame `base_link`).
+pub const LASER_POINTS_TOPIC: &str = "/laser/points";
+
+/// The topics [`Recorder`] writes itself; [`Recorder::json`] refuses them.
+pub const RESERVED_TOPICS: [&str; 10] = [
+    LASER_FRAME_TOPIC,
+    LASER_IMAGE_TOPIC,
+    LASER_IMAGE_OFF_TOPIC,
+    STEREO_FRAME_TOPIC,
+    STEREO_LEFT_TOPIC,
+    STEREO_RIGHT_TOPIC,
+    ODOMETRY_TOPIC,
+    POSE_EXACT_TOPIC,
+    POSE_TOPIC,
+    LASER_POINTS_TOPIC,
+];
+
+/// How chunks are compressed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Compression {
+    /// Not compressed.
+    None,
+    /// LZ4 (the default): fast enough for the loop thread, and camera images compress well.
+    #[default]
+    Lz4,
+    /// Zstandard: smaller files, several times slower to write.
+    Zstd,
+}
+
+/// One thing read back from a recording, in the order it was written.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Recorded {
+    /// A laser-line frame, exactly as [`Recorder::laser`] got it.
+    Laser(LaserFrame),
+    /// A stereo pair, exactly as [`Recorder::stereo`] got it.
+    Stereo(StereoFrame),
+    /// A move and its odometry, as [`Recorder::odometry`] got them.
+    Odometry {
+        /// The step the move belongs to, as the caller numbered it.
+        step: u64,
+        /// The move that was commanded.
+        mv: Move,
+        /// What the encoders measured.
+        odometry: Odometry,
+    },
+    /// A pose, as [`Recorder::pose`] got it.
+    Pose {
+        /// When the pose holds, on the device clock.
+        stamp: Stamp,
+        /// The pose, mm and rad, in the robot convention.
+        pose: Pose2,
+        /// The caller's flags.
+        flags: u32,
+    },
+    /// A JSON value, as [`Recorder::json`] got it.
+    Json {
+        /// The topic it was written on.
+        topic: String,
+        /// The stamp it was written with (its MCAP log time).
+        stamp: Stamp,
+        /// The value.
+        value: serde_json::Value,
+    },
+}
+
+/// Writing or reading a recording failed. Every variant names the file.
+#[derive(Debug, thiserror::Error)]
+pub enum RecordError {
+    /// The file could not be created.
+    #[error("{path}: cannot create the recording: {source}")]
+    Create {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        source: std::io::Error,
+    },
+    /// The file could not be opened or read.
+    #[error("{path}: cannot read the recording: {source}")]
+    Open {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        source: std::io::Error,
+    },
+    /// Writing to the file failed (disk full, I/O error, or an earlier failure on this file).
+    #[error("{path}: writing {topic}: {source}")]
+    Write {
+        /// The file.
+        path: PathBuf,
+        /// The topic being written, or what was being written (`header`, `flush`, `summary`).
+        topic: String,
+        /// Why.
+        source: mcap::McapError,
+    },
+    /// A message could not be encoded (protobuf or JSON).
+    #[error("{path}: {topic}: cannot encode the message: {reason}")]
+    Encode {
+        /// The file.
+        path: PathBuf,
+        /// The topic.
+        topic: String,
+        /// Why.
+        reason: String,
+    },
+    /// [`Recorder::json`] was given a topic the recorder writes itself, or an empty one.
+    #[error("{path}: topic {topic:?} is reserved for the recorder's own messages")]
+    ReservedTopic {
+        /// The file.
+        path: PathBuf,
+        /// The topic.
+        topic: String,
+    },
+    /// The file is not an MCAP file (it does not start with the MCAP magic).
+    #[error("{path}: not an MCAP file")]
+    NotMcap {
+        /// The file.
+        path: PathBuf,
+    },
+    /// The file is MCAP but not a dsloc recording (no `dsloc` metadata record at its start).
+    #[error("{path}: not a dsloc recording: {reason}")]
+    NotDsloc {
+        /// The file.
+        path: PathBuf,
+        /// What was found instead.
+        reason: String,
+    },
+    /// The recording is of a format version this build does not read.
+    #[error(
+        "{path}: dsloc recording format version {found:?}; this build reads version {FORMAT_VERSION}"
+    )]
+    UnsupportedVersion {
+        /// The file.
+        path: PathBuf,
+        /// The version the file declares.
+        found: String,
+    },
+    /// The file ends before its footer: its writer was killed, or it is being written. Every
+    /// event of every complete chunk was delivered before this error, which ends the events.
+    #[error(
+        "{path}: the recording is truncated (its writer did not finish it); {events} complete \
+         events were read"
+    )]
+    Truncated {
+        /// The file.
+        path: PathBuf,
+        /// How many events were delivered before the end.
+        events: u64,
+    },
+    /// The MCAP structure is damaged somewhere other than at a truncated end (bad CRC, bad
+    /// record). Reading stops there.
+    #[error("{path}: damaged MCAP data after {events} events: {source}")]
+    Mcap {
+        /// The file.
+        path: PathBuf,
+        /// How many events were delivered before the damage.
+        events: u64,
+        /// What the MCAP reader found.
+        source: mcap::McapError,
+    },
+    /// A message does not decode, or does not fit where it stands (an image without its frame
+    /// record, a frame record without its images, a wrong schema on one of dsloc's topics).
+    #[error("{path}: message {index} on {topic}: {reason}")]
+    Corrupt {
+        /// The file.
+        path: PathBuf,
+        /// The message's index in the file, counting every message from 0 in file order.
+        index: u64,
+        /// The message's topic.
+        topic: String,
+        /// What is wrong.
+        reason: String,
+    },
+}
+
+/// The name of the file-level metadata record.
+const METADATA_NAME: &str = "dsloc";
+/// The schema of [`Recorder::json`] messages.
+const JSON_SCHEMA_NAME: &str = "dsloc.Json";
+const LASER_FRAME_SCHEMA: &str = "dsloc.LaserFrame";
+const STEREO_FRAME_SCHEMA: &str = "dsloc.StereoFrame";
+const ODOMETRY_SCHEMA: &str = "dsloc.Odometry";
+const POSE_SCHEMA: &str = "dsloc.Pose";
+
+/// Body of `/laser/frame`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct LaserFrameMsg {
+    seq: u64,
+    stamp_ns: u64,
+    /// Whether `/laser/image_off` follows `/laser/image`.
+    laser_off: bool,
+}
+
+/// Body of `/stereo/frame`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct StereoFrameMsg {
+    seq: u64,
+    stamp_ns: u64,
+    right_stamp_ns: u64,
+}
+
+/// A move, tagged by kind.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+enum MoveMsg {
+    Translate {
+        #[serde(with = "exact_f64")]
+        mm: f64,
+    },
+    Rotate {
+        #[serde(with = "exact_f64")]
+        rad: f64,
+    },
+}
+
+impl From<Move> for MoveMsg {
+    fn from(mv: Move) -> Self {
+        match mv {
+            Move::Translate { mm } => MoveMsg::Translate { mm },
+            Move::Rotate { rad } => MoveMsg::Rotate { rad },
+        }
+    }
+}
+
+impl From<MoveMsg> for Move {
+    fn from(mv: MoveMsg) -> Self {
+        match mv {
+            MoveMsg::Translate { mm } => Move::Translate { mm },
+            MoveMsg::Rotate { rad } => Move::Rotate { rad },
+        }
+    }
+}
+
+/// Body of `/odometry`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct OdometryMsg {
+    step: u64,
+    #[serde(rename = "move")]
+    mv: MoveMsg,
+    #[serde(with = "exact_f64")]
+    dz_mm: f64,
+    #[serde(with = "exact_f64")]
+    dy_mm: f64,
+    #[serde(with = "exact_f64")]
+    dtheta_rad: f64,
+    stamp_ns: u64,
+}
+
+/// Body of `/pose/exact`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct PoseMsg {
+    stamp_ns: u64,
+    #[serde(with = "exact_f64")]
+    z_mm: f64,
+    #[serde(with = "exact_f64")]
+    y_mm: f64,
+    #[serde(with = "exact_f64")]
+    theta_rad: f64,
+    flags: u32,
+}
+
+/// An `f64` as a JSON number, or where JSON has no number as `"inf"`, `"-inf"`, `"NaN"` (the
+/// default NaN) or `"NaN(0x7ff8000000000001)"` (any other NaN, its bits in hex).
+mod exact_f64 {
+    use serde::{Deserialize, Deserializer, Serializer};
+
+    pub fn serialize<S: Serializer>(v: &f64, s: S) -> Result<S::Ok, S::Error> {
+        if v.is_finite() {
+            s.serialize_f64(*v)
+        } else if v.is_nan() && v.to_bits() == f64::NAN.to_bits() {
+            s.serialize_str("NaN")
+        } else if v.is_nan() {
+            s.serialize_str(&format!("NaN(0x{:016x})", v.to_bits()))
+        } else if *v > 0.0 {
+            s.serialize_str("inf")
+        } else {
+            s.serialize_str("-inf")
+        }
+    }
+
+    #[derive(Deserialize)]
+    #[serde(untagged)]
+    enum Repr {
+        Number(f64),
+        Text(String),
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+        match Repr::deserialize(d)? {
+            Repr::Number(v) => Ok(v),
+            Repr::Text(t) => match t.as_str() {
+                "NaN" => Ok(f64::NAN),
+                "inf" => Ok(f64::INFINITY),
+                "-inf" => Ok(f64::NEG_INFINITY),
+                _ => t
+                    .strip_prefix("NaN(0x")
+                    .and_then(|hex| hex.strip_suffix(')'))
+                    .filter(|hex| hex.len() == 16)
+                    .and_then(|hex| u64::from_str_radix(hex, 16).ok())
+                    .map(f64::from_bits)
+                    .filter(|v| v.is_nan())
+                    .ok_or_else(|| serde::de::Error::custom(format!("{t:?} is not a number"))),
+            },
+        }
+    }
+}
+
+/// JSON schemas of the dsloc channels (draft 2020-12), for Foxglove and other readers.
+mod json_schema {
+    /// A number, or one of the strings for the non-finite values.
+    macro_rules! num {
+        () => {
+            r#"{"oneOf": [{"type": "number"}, {"type": "string", "pattern": "^(inf|-inf|NaN|NaN\\(0x[0-9a-f]{16}\\))$"}]}"#
+        };
+    }
+    macro_rules! stamp {
+        () => {
+            r#"{"type": "integer", "minimum": 0, "description": "ns, device monotonic clock"}"#
+        };
+    }
+
+    pub const LASER_FRAME: &str = concat!(
+        r#"{"title": "dsloc.LaserFrame", "type": "object", "additionalProperties": false,
+"description": "A laser-line frame; its images follow on /laser/image (and /laser/image_off).",
+"required": ["seq", "stamp_ns", "laser_off"], "properties": {
+"seq": {"type": "integer", "minimum": 0},
+"stamp_ns": "#,
+        stamp!(),
+        r#",
+"laser_off": {"type": "boolean", "description": "whether /laser/image_off follows"}}}"#
+    );
+
+    pub const STEREO_FRAME: &str = concat!(
+        r#"{"title": "dsloc.StereoFrame", "type": "object", "additionalProperties": false,
+"description": "A stereo pair; its images follow on /stereo/left and /stereo/right.",
+"required": ["seq", "stamp_ns", "right_stamp_ns"], "properties": {
+"seq": {"type": "integer", "minimum": 0},
+"stamp_ns": "#,
+        stamp!(),
+        r#",
+"right_stamp_ns": "#,
+        stamp!(),
+        r#"}}"#
+    );
+
+    pub const ODOMETRY: &str = concat!(
+        r#"{"title": "dsloc.Odometry", "type": "object", "additionalProperties": false,
+"description": "A commanded move and the odometry the wheel encoders measured over it, in the robot frame at the move's start (z forward, y left, theta CCW).",
+"required": ["step", "move", "dz_mm", "dy_mm", "dtheta_rad", "stamp_ns"], "properties": {
+"step": {"type": "integer", "minimum": 0},
+"move": {"oneOf": [
+ {"type": "object", "required": ["kind", "mm"], "properties": {"kind": {"const": "translate"}, "mm": "#,
+        num!(),
+        r#"}},
+ {"type": "object", "required": ["kind", "rad"], "properties": {"kind": {"const": "rotate"}, "rad": "#,
+        num!(),
+        r#"}}]},
+"dz_mm": "#,
+        num!(),
+        r#",
+"dy_mm": "#,
+        num!(),
+        r#",
+"dtheta_rad": "#,
+        num!(),
+        r#",
+"stamp_ns": "#,
+        stamp!(),
+        r#"}}"#
+    );
+
+    pub const POSE: &str = concat!(
+        r#"{"title": "dsloc.Pose", "type": "object", "additionalProperties": false,
+"description": "A pose in the map frame in the robot convention: z forward, y left (mm), theta CCW (rad).",
+"required": ["stamp_ns", "z_mm", "y_mm", "theta_rad", "flags"], "properties": {
+"stamp_ns": "#,
+        stamp!(),
+        r#",
+"z_mm": "#,
+        num!(),
+        r#",
+"y_mm": "#,
+        num!(),
+        r#",
+"theta_rad": "#,
+        num!(),
+        r#",
+"flags": {"type": "integer", "minimum": 0, "maximum": 4294967295}}}"#
+    );
+
+    pub const JSON: &str = r#"{"title": "dsloc.Json", "description": "Free JSON written by dsloc (e.g. each step's report); the MCAP log time is the stamp."}"#;
+}
