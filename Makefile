@@ -27,20 +27,14 @@ deps:
 build: deps
 	$(CARGO) build --release
 
-# Poses of the lab route (config/worlds/lab.toml): Z,Y,THETA in mm, mm, degrees.
-ROUTE_POSES := 0,0,0 700,0,0 1200,0,60 1200,600,90 1200,1000,180 500,1000,180 0,1000,270
-
-# The main job. At this stage: check the configuration, render the simulated lab at the poses
-# of its route (laser frame, stereo pair, top view per pose), then drive the route and run the
-# laser path after every move.
+# The main job: the daemon on the simulated lab (config/sim.toml), around the lab and back in
+# about 20 steps, a line per step with each sensor's error against the simulator's ground truth;
+# the map pictures and a recording are written at the end, and the recording is replayed to
+# show that it gives the same poses bit for bit.
 run: build
-	./target/release/dsloc check-config --config config/dsloc.toml
-	@i=0; for pose in $(ROUTE_POSES); do \
-	  ./target/release/dsloc sim render --config config/dsloc.toml --pose $$pose \
-	    --out $(OUT)/render/pose$$i || exit 1; i=$$((i+1)); \
-	done
-	@echo "dsloc: renders written under $(OUT)/render/"
-	./target/release/dsloc sim route --config config/sim-fitted.toml --speedup 10 --maps $(OUT)/maps
+	./target/release/dsloc check-config --config config/sim.toml
+	./target/release/dsloc run --config config/sim.toml --maps $(OUT)/maps --record $(OUT)/run.mcap
+	./target/release/dsloc replay $(OUT)/run.mcap --config config/sim.toml
 
 test: deps
 	$(CARGO) test --workspace

@@ -5,7 +5,7 @@
 use crate::config::{Backend, Config};
 use dsloc_hal::serial::{SerialConfig, SerialWheelController};
 use dsloc_hal::sim::controller::{SimControllerHandle, SimWheelController};
-use dsloc_hal::sim::laser::SimLaserCamera;
+use dsloc_hal::sim::laser::{SimCameraFaults, SimLaserCamera};
 use dsloc_hal::sim::stereo::SimStereoCamera;
 use dsloc_hal::sim::truth::GroundTruth;
 use dsloc_hal::sim::world::{World, WorldError};
@@ -33,13 +33,20 @@ impl Devices {
     }
 }
 
-/// What the simulator keeps besides the devices: its world, the ground truth, the firmware.
+/// What the simulator keeps besides the devices: its world, the ground truth, the firmware,
+/// and the handles that inject faults. The handles are shared: clone them (or the `Arc`)
+/// before the loop takes the devices, and inject faults while it runs.
 #[derive(Debug)]
 pub struct SimRobot {
     pub world: Arc<World>,
     pub truth: GroundTruth,
-    /// The simulated wheel controller; dropping it ends the firmware thread.
-    pub controller: SimControllerHandle,
+    /// The simulated wheel controller (unplug, replug, garbage, faults); when the last clone
+    /// drops, the firmware thread ends.
+    pub controller: Arc<SimControllerHandle>,
+    /// Fault injection for the simulated laser camera's captures.
+    pub laser_faults: SimCameraFaults,
+    /// Fault injection for the simulated stereo pair's captures.
+    pub stereo_faults: SimCameraFaults,
 }
 
 /// Why the devices could not be opened.
@@ -60,8 +67,27 @@ pub enum OpenError {
 pub fn open(config: &Config) -> Result<Devices, OpenError> {
     match config.devices.backend {
         Backend::Linux => open_linux(config),
-        Backend::Sim => open_sim(config),
+        Backend::Sim => open_sim(config, SimPort::Pty),
     }
+}
+
+/// As [`open`], except that the driver opens the simulated wheel controller by its stable
+/// link ([`SimControllerHandle::link`], as it would open a `/dev/serial/by-id/...` name)
+/// instead of its `/dev/pts/N`: then, after the controller is unplugged and
+/// [`SimControllerHandle::replug`]ged, the driver's reconnect finds it again (tests of the
+/// daemon's recovery). The real devices open as with [`open`].
+pub fn open_with_stable_port(config: &Config) -> Result<Devices, OpenError> {
+    match config.devices.backend {
+        Backend::Linux => open_linux(config),
+        Backend::Sim => open_sim(config, SimPort::Link),
+    }
+}
+
+/// Which name of the simulated controller's port the driver opens.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum SimPort {
+    Pty,
+    Link,
 }
 
 fn open_linux(config: &Config) -> Result<Devices, OpenError> {
@@ -77,21 +103,25 @@ fn open_linux(config: &Config) -> Result<Devices, OpenError> {
     Ok(Devices { laser: Box::new(laser), stereo: Box::new(stereo), wheel, sim: None })
 }
 
-fn open_sim(config: &Config) -> Result<Devices, OpenError> {
+fn open_sim(config: &Config, port: SimPort) -> Result<Devices, OpenError> {
     let s = &config.sim;
     let world = Arc::new(World::load(&config.world_path())?);
     let truth = GroundTruth::new(s.start_pose.to_pose());
-    let controller = SimWheelController::spawn(s.base, truth.clone(), s.controller)?;
-    let serial =
-        SerialConfig { port: controller.path().to_string(), ..config.devices.wheel.clone() };
+    let controller = Arc::new(SimWheelController::spawn(s.base, truth.clone(), s.controller)?);
+    let port = match port {
+        SimPort::Pty => controller.path(),
+        SimPort::Link => controller.link(),
+    };
+    let serial = SerialConfig { port: port.to_string(), ..config.devices.wheel.clone() };
     let wheel = SharedWheel::new(SerialWheelController::open(&serial)?);
     let cal = &config.calibration;
     let laser = SimLaserCamera::new(world.clone(), cal.laser, s.laser.clone(), truth.clone())?;
     let stereo = SimStereoCamera::new(world.clone(), cal.stereo, s.stereo.clone(), truth.clone())?;
+    let (laser_faults, stereo_faults) = (laser.faults(), stereo.faults());
     Ok(Devices {
         laser: Box::new(laser),
         stereo: Box::new(stereo),
         wheel,
-        sim: Some(SimRobot { world, truth, controller }),
+        sim: Some(SimRobot { world, truth, controller, laser_faults, stereo_faults }),
     })
 }

@@ -38,7 +38,7 @@ fn the_shipped_config_checks_out() {
 }
 
 #[test]
-fn the_simulator_config_differs_from_the_defaults_only_in_the_fusion_and_the_route() {
+fn the_simulator_config_differs_from_the_defaults_only_in_the_fusion_the_route_and_the_pace() {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("config/sim.toml");
     let out = dsloc(&["check-config", "--config", path.to_str().unwrap()]);
     assert!(out.status.success(), "{}", stderr(&out));
@@ -48,6 +48,8 @@ fn the_simulator_config_differs_from_the_defaults_only_in_the_fusion_and_the_rou
     assert!(fitted.daemon.exit_when_done && !fitted.daemon.route.waypoints.is_empty());
     fitted.fusion = defaults.fusion.clone();
     fitted.daemon = defaults.daemon.clone();
+    assert!(fitted.sim.base.time_scale < 1.0);
+    fitted.sim.base.time_scale = defaults.sim.base.time_scale;
     fitted.source = None;
     assert_eq!(fitted, defaults);
 }

@@ -242,7 +242,11 @@ fn write_cost_per_step() {
         let (left, right) =
             render_stereo(&world, &rig.stereo, &StereoSimParams::default(), &pose, k).unwrap();
         let t = 2_000_000_000 * (k + 1);
-        let laser = LaserFrame { meta: FrameMeta { seq: k, stamp: Stamp(t) }, laser_on: on, laser_off: off };
+        let laser = LaserFrame {
+            meta: FrameMeta { seq: k, stamp: Stamp(t) },
+            laser_on: on,
+            laser_off: off,
+        };
         let stereo = StereoFrame {
             meta: FrameMeta { seq: k, stamp: Stamp(t + 1000) },
             right_stamp: Stamp(t + 2000),

@@ -3,8 +3,10 @@
 
 mod check_config;
 mod echo;
+mod goal;
 mod probe;
 mod render;
+mod replay;
 mod route;
 mod route_maps;
 mod run;
@@ -32,6 +34,9 @@ enum Command {
     },
     /// The daemon: localize, publish the pose over shared memory, move toward the goals.
     Run(run::RunArgs),
+    /// Re-run the localization of a recording (`dsloc run --record`) offline; check that the
+    /// poses equal the recorded ones bit for bit.
+    Replay(replay::ReplayArgs),
     /// List the V4L2 capture devices (with their formats) and the serial ports of this machine.
     Probe,
     /// The simulated robot.
@@ -44,6 +49,8 @@ enum Command {
         #[command(subcommand)]
         command: EchoCommand,
     },
+    /// Send the robot a goal on `dsloc/goal` (or cancel every goal); the daemon must be running.
+    Goal(goal::GoalArgs),
     /// The vision path on recorded data.
     Vision {
         #[command(subcommand)]
@@ -55,6 +62,12 @@ enum Command {
 enum EchoCommand {
     /// The fused poses (`dsloc/pose`), one line each.
     Pose(echo::EchoArgs),
+    /// The step reports (`dsloc/step`): each sensor's estimate, U and failure, the fusion.
+    Step(echo::EchoArgs),
+    /// The daemon's state transitions (`dsloc/status`).
+    Status(echo::EchoArgs),
+    /// The goal requests sent to the daemon (`dsloc/goal`).
+    Goal(echo::EchoArgs),
 }
 
 #[derive(Debug, Subcommand)]
@@ -83,11 +96,16 @@ pub fn main() -> ExitCode {
     let result = match cli.command {
         Command::CheckConfig { config } => check_config::run(&config),
         Command::Run(args) => run::run(&args),
+        Command::Replay(args) => replay::run(&args),
         Command::Probe => probe::run(),
         Command::Sim { command: SimCommand::Render(args) } => render::run(&args),
         Command::Sim { command: SimCommand::Route(args) } => route::run(&args),
         Command::Vision { command: VisionCommand::Euroc(args) } => vision::run(&args),
         Command::Echo { command: EchoCommand::Pose(args) } => echo::pose(&args),
+        Command::Echo { command: EchoCommand::Step(args) } => echo::step(&args),
+        Command::Echo { command: EchoCommand::Status(args) } => echo::status(&args),
+        Command::Echo { command: EchoCommand::Goal(args) } => echo::goal(&args),
+        Command::Goal(args) => goal::run(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

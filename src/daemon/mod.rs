@@ -5,6 +5,7 @@ mod capture;
 mod localizer;
 mod mission;
 mod params;
+mod replay;
 mod report;
 mod run;
 mod supervisor;
@@ -13,6 +14,7 @@ pub use capture::CaptureStartError;
 pub use localizer::{step_evidence, Frames, Localized, Localizer, StepEvidence};
 pub use mission::{Goal, Mission, Next};
 pub use params::{parse_move, DaemonParams, RouteParams, Waypoint};
+pub use replay::{count_steps, replay, ReplayError, ReplaySummary, ReplayedStep, STEP_TOPIC};
 pub use run::{
     prepare, run, run_on, DaemonError, NoObserver, Observer, Outcome, RunOptions, StepEvent,
 };

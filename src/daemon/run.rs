@@ -461,7 +461,7 @@ impl<'a> Daemon<'a> {
             let mut value = step_json(&report, attempt, refusal);
             value["laser_frame_error"] = frames.laser.as_ref().err().cloned().into();
             value["stereo_frame_error"] = frames.stereo.as_ref().err().cloned().into();
-            rec.json("/dsloc/step", stamp, &value)?;
+            rec.json(super::replay::STEP_TOPIC, stamp, &value)?;
             if let Some(p) = &localized.profile {
                 let points: Vec<(f64, f64)> = p.points.iter().map(|q| (q.z_mm, q.y_mm)).collect();
                 rec.laser_points(stamp, &points)?;

@@ -102,15 +102,19 @@ pub const RESERVED_TOPICS: [&str; 10] = [
     LASER_POINTS_TOPIC,
 ];
 
-/// How chunks are compressed.
+/// How chunks are compressed. Measured with the lab route's 20 simulated steps (two laser
+/// images and a stereo pair of 640 × 480, 1.24 MB a step; `write_cost_per_step` in
+/// tests/record_roundtrip.rs) on the 2-core target, a step recorded and flushed: zstd level 1
+/// in ≈ 4.7 ms to 0.81 MB; LZ4 as slow for 1.14 MB (the sensor noise defeats it); zstd at its
+/// default level 3 on worker threads ≈ 25 ms for 0.75 MB.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Compression {
-    /// Not compressed.
+    /// Not compressed (≈ 1.4 ms a step).
     None,
-    /// LZ4 (the default): fast enough for the loop thread, and camera images compress well.
-    #[default]
+    /// LZ4 at its fastest.
     Lz4,
-    /// Zstandard: smaller files, several times slower to write.
+    /// Zstandard level 1 on the calling thread (the default).
+    #[default]
     Zstd,
 }
 

@@ -149,7 +149,11 @@ impl Records {
         let options = LinearReaderOptions::default()
             .with_prevalidate_chunk_crcs(true)
             .with_record_length_limit(RECORD_LENGTH_LIMIT);
-        Ok(Records { path: path.to_path_buf(), file, reader: LinearReader::new_with_options(options) })
+        Ok(Records {
+            path: path.to_path_buf(),
+            file,
+            reader: LinearReader::new_with_options(options),
+        })
     }
 
     /// The next record, or `None` after the end magic.
@@ -317,13 +321,9 @@ impl Events<'_> {
             let record = match records.next_record() {
                 Ok(Some(record)) => record,
                 Ok(None) => {
-                    return match self.pending.take() {
-                        None => None,
-                        Some(p) => Some(Err(self.corrupt(
-                            pending_topic(&p),
-                            "the file ends before the frame's images",
-                        ))),
-                    }
+                    let pending = self.pending.take()?;
+                    let reason = "the file ends before the frame's images";
+                    return Some(Err(self.corrupt(pending_topic(&pending), reason)));
                 }
                 Err(stop) => {
                     // A frame cut off by the end of the data is part of the truncation.
@@ -400,7 +400,9 @@ impl Events<'_> {
                     laser_off: None,
                 })))
             }
-            (Kind::LaserImageOff, Some(Pending::Laser { meta, on: Some(on) })) if meta.laser_off => {
+            (Kind::LaserImageOff, Some(Pending::Laser { meta, on: Some(on) }))
+                if meta.laser_off =>
+            {
                 let off = self.image(&topic, data)?;
                 Ok(Some(Recorded::Laser(LaserFrame {
                     meta: FrameMeta { seq: meta.seq, stamp: Stamp(meta.stamp_ns) },
@@ -455,7 +457,11 @@ impl Events<'_> {
         }
     }
 
-    fn json<T: serde::de::DeserializeOwned>(&self, topic: &str, data: &[u8]) -> Result<T, RecordError> {
+    fn json<T: serde::de::DeserializeOwned>(
+        &self,
+        topic: &str,
+        data: &[u8],
+    ) -> Result<T, RecordError> {
         serde_json::from_slice(data).map_err(|e| self.corrupt(topic, format!("bad JSON: {e}")))
     }
 

@@ -50,11 +50,11 @@ fn write(rec: &mut Recorder, event: &Recorded) {
 /// One step's worth of events.
 fn step_events(step: u64) -> Vec<Recorded> {
     vec![
-        Recorded::Laser(laser(step, step % 2 == 0)),
+        Recorded::Laser(laser(step, step.is_multiple_of(2))),
         Recorded::Stereo(stereo(step)),
         Recorded::Odometry {
             step,
-            mv: if step % 2 == 0 {
+            mv: if step.is_multiple_of(2) {
                 Move::Translate { mm: 700.0 + step as f64 / 3.0 }
             } else {
                 Move::Rotate { rad: 0.1 * std::f64::consts::PI / 3.0 }
@@ -378,7 +378,10 @@ fn opening_names_the_file_on_every_error() {
     w.write_metadata(&mcap::records::Metadata { name: "dsloc".into(), metadata }).unwrap();
     w.finish().unwrap();
     drop(w);
-    check(&future, |e| matches!(e, RecordError::UnsupportedVersion { found, .. } if found == "999"));
+    check(
+        &future,
+        |e| matches!(e, RecordError::UnsupportedVersion { found, .. } if found == "999"),
+    );
 
     let bad_dir = dir.path().join("no/such/dir/run.mcap");
     let e = Recorder::create(&bad_dir).unwrap_err();

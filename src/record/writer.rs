@@ -72,7 +72,13 @@ fn foxglove_spec<T: Encode>(topic: &'static str) -> ChannelSpec {
         Some(s) => (s.name, s.encoding, s.data.into_owned()),
         None => (String::new(), String::new(), Vec::new()),
     };
-    ChannelSpec { topic, schema_name, schema_encoding, schema, message_encoding: T::get_message_encoding() }
+    ChannelSpec {
+        topic,
+        schema_name,
+        schema_encoding,
+        schema,
+        message_encoding: T::get_message_encoding(),
+    }
 }
 
 fn json_spec(topic: &'static str, name: &str, schema: &str) -> ChannelSpec {
@@ -139,7 +145,8 @@ impl std::fmt::Debug for Recorder {
 }
 
 impl Recorder {
-    /// Create (or truncate) `path` and start a recording compressed with LZ4, the default.
+    /// Create (or truncate) `path` and start a recording compressed with zstd level 1, the
+    /// default.
     /// The header, the `dsloc` metadata record and every channel are on disk when this
     /// returns.
     pub fn create(path: &Path) -> Result<Recorder, RecordError> {
@@ -150,15 +157,19 @@ impl Recorder {
     pub fn create_with(path: &Path, compression: Compression) -> Result<Recorder, RecordError> {
         let file = File::create(path)
             .map_err(|source| RecordError::Create { path: path.to_path_buf(), source })?;
-        let compression = match compression {
-            Compression::None => None,
-            Compression::Lz4 => Some(mcap::Compression::Lz4),
-            Compression::Zstd => Some(mcap::Compression::Zstd),
+        // Level 1 for zstd (0 would mean its default, 3), the fastest level for LZ4; zstd on
+        // the calling thread: worker threads only add overhead at one chunk a step on 2 cores.
+        let (compression, level) = match compression {
+            Compression::None => (None, 0),
+            Compression::Lz4 => (Some(mcap::Compression::Lz4), 0),
+            Compression::Zstd => (Some(mcap::Compression::Zstd), 1),
         };
         // Without seeking, chunks are compressed into memory and written whole when they end,
         // so the file never holds a chunk whose header is still a placeholder.
         let options = mcap::WriteOptions::new()
             .compression(compression)
+            .compression_level(level)
+            .compression_threads(0)
             .chunk_size(Some(CHUNK_SIZE))
             .disable_seeking(true)
             .library(format!("dsloc {} / {}", env!("CARGO_PKG_VERSION"), mcap::LIBRARY_IDENTIFIER));
@@ -331,7 +342,11 @@ impl Recorder {
                     None => {
                         let id = self
                             .writer
-                            .add_schema(JSON_SCHEMA_NAME, "jsonschema", json_schema::JSON.as_bytes())
+                            .add_schema(
+                                JSON_SCHEMA_NAME,
+                                "jsonschema",
+                                json_schema::JSON.as_bytes(),
+                            )
                             .map_err(|e| self.write_error(topic, e))?;
                         self.json_schema = Some(id);
                         id
@@ -431,7 +446,8 @@ impl Recorder {
         msg: &T,
     ) -> Result<(), RecordError> {
         self.buf.clear();
-        serde_json::to_writer(&mut self.buf, msg).map_err(|e| self.encode_error(kind.topic(), e))?;
+        serde_json::to_writer(&mut self.buf, msg)
+            .map_err(|e| self.encode_error(kind.topic(), e))?;
         self.write_fixed(kind, stamp)
     }
 

@@ -7,6 +7,7 @@ use super::render::{noise_key, par_each, quantize_row, surface_value, world_from
 use super::texture::TextureCache;
 use super::truth::GroundTruth;
 use super::world::World;
+pub use super::laser::{CameraFault, SimCameraFaults};
 use crate::camera::StereoCamera;
 use crate::error::CameraError;
 use crate::frame::{FrameMeta, StereoFrame};
@@ -149,6 +150,7 @@ pub struct SimStereoCamera {
     params: StereoSimParams,
     truth: GroundTruth,
     seq: u64,
+    faults: SimCameraFaults,
 }
 
 impl SimStereoCamera {
@@ -168,7 +170,13 @@ impl SimStereoCamera {
         if !problems.is_empty() {
             return Err(unsupported(crate::problems::joined(&problems)));
         }
-        Ok(SimStereoCamera { world, calib, params, truth, seq: 0 })
+        Ok(SimStereoCamera { world, calib, params, truth, seq: 0, faults: SimCameraFaults::new() })
+    }
+
+    /// This pair's fault injection (a shared handle: keep it, then move the camera away). A
+    /// fault hits both images of the capture.
+    pub fn faults(&self) -> SimCameraFaults {
+        self.faults.clone()
     }
 }
 
@@ -178,6 +186,7 @@ impl StereoCamera for SimStereoCamera {
     }
 
     fn capture(&mut self) -> Result<StereoFrame, CameraError> {
+        self.faults.before_capture(self.name())?;
         let pose = self.truth.get();
         // Both exposures happen at the same instant in the simulator.
         let stamp = crate::clock::now();
@@ -186,5 +195,37 @@ impl StereoCamera for SimStereoCamera {
         let meta = FrameMeta { seq: self.seq, stamp };
         self.seq += 1;
         Ok(StereoFrame { meta, right_stamp: stamp, left, right })
+    }
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+mod fault_tests {
+    use super::*;
+    use std::time::{Duration, Instant};
+
+    #[test]
+    fn an_injected_timeout_names_the_pair_and_skips_no_sequence_number() {
+        let text = "name = \"wall\"\n[[objects]]\nname = \"wall\"\nkind = \"wall\"\n\
+                    closed = false\npolygon = [[1500, 6000], [1500, -6000]]\ntop_mm = 2400\n";
+        let world = Arc::new(World::from_toml_str(text, "wall.toml").unwrap());
+        let rig = crate::sim::default_rig();
+        let mut cam = SimStereoCamera::new(
+            world,
+            rig.stereo,
+            StereoSimParams::default(),
+            GroundTruth::default(),
+        )
+        .unwrap();
+        let faults = cam.faults();
+        faults.fail_next(1, CameraFault::Timeout { after: Duration::from_millis(20) });
+        let t = Instant::now();
+        let e = cam.capture().unwrap_err();
+        assert!(t.elapsed() >= Duration::from_millis(20));
+        assert!(matches!(&e, CameraError::Timeout { device, .. } if device == "sim:stereo"), "{e}");
+        assert_eq!(e.kind(), crate::ErrorKind::Timeout);
+        assert!(e.to_string().contains("sim:stereo"), "{e}");
+        assert_eq!(cam.capture().unwrap().meta.seq, 0);
+        assert_eq!((faults.pending(), faults.injected()), (0, 1));
     }
 }

@@ -1,6 +1,6 @@
 //! The firmware proper: the protocol state machine on the pty master.
 
-use super::{lock, ReplyFilter, Shared, SimControllerOptions};
+use super::{lock, Plug, ReplyFilter, Shared, SimControllerOptions};
 use crate::geometry::Pose2;
 use crate::serial::line::LineAssembler;
 use crate::serial::protocol::{
@@ -9,7 +9,6 @@ use crate::serial::protocol::{
 };
 use crate::sim::base::{PlannedMove, SimBase};
 use crate::wheel::Move;
-use serialport::TTYPort;
 use std::io::{Read, Write};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
@@ -26,7 +25,8 @@ pub(super) struct Firmware {
     base: SimBase,
     options: SimControllerOptions,
     shared: Arc<Mutex<Shared>>,
-    master: TTYPort,
+    /// The connection to the host; `None` while unplugged (the firmware runs on).
+    plug: Option<Plug>,
     clock: Instant,
     /// `None` at power-on and after `ER,SEQ`: the next command sets the seq.
     last_seq: Option<u32>,
@@ -42,13 +42,13 @@ impl Firmware {
         base: SimBase,
         options: SimControllerOptions,
         shared: Arc<Mutex<Shared>>,
-        master: TTYPort,
+        plug: Plug,
     ) -> Self {
         Firmware {
             base,
             options,
             shared,
-            master,
+            plug: Some(plug),
             clock: Instant::now(),
             last_seq: None,
             last_command: Instant::now(),
@@ -65,18 +65,34 @@ impl Firmware {
         loop {
             let garbage = {
                 let mut s = lock(&self.shared);
-                if s.quit || s.unplug {
+                if s.quit {
                     s.state = None;
-                    return; // dropping the master is the unplug
+                    return;
                 }
-                s.state = Some(self.state_word(s.fault.is_some()));
+                if std::mem::take(&mut s.unplug) {
+                    self.plug = None; // dropping the master is the unplug
+                }
+                if let Some(plug) = s.replug.take() {
+                    self.plug = Some(plug);
+                    lines = LineAssembler::new(); // a half line died with the old pty
+                }
+                let plugged = self.plug.is_some();
+                s.state = plugged.then(|| self.state_word(s.fault.is_some()));
                 s.laser = self.laser;
                 std::mem::take(&mut s.garbage)
             };
             for g in garbage {
                 self.write(&g);
             }
-            match self.master.read(&mut buf) {
+            let read = match self.plug.as_mut() {
+                Some(plug) => plug.master.read(&mut buf),
+                None => {
+                    // Unplugged: nothing to read; moves still progress (and the watchdog).
+                    std::thread::sleep(Duration::from_millis(2));
+                    Ok(0)
+                }
+            };
+            match read {
                 Ok(n) => {
                     let mut out = Vec::new();
                     lines.push(&buf[..n], &mut out);
@@ -111,8 +127,11 @@ impl Firmware {
         }
     }
 
+    /// Send to the host; lost while unplugged.
     fn write(&mut self, bytes: &[u8]) {
-        let _ = self.master.write_all(bytes).and_then(|_| self.master.flush());
+        if let Some(plug) = self.plug.as_mut() {
+            let _ = plug.master.write_all(bytes).and_then(|_| plug.master.flush());
+        }
     }
 
     fn reply(&mut self, seq: u32, body: ReplyBody) {
