@@ -6,7 +6,7 @@ CARGO ?= cargo
 APT_PACKAGES := libopencv-dev clang libclang-dev libudev-dev pkg-config fonts-dejavu-core systemd
 OUT ?= out
 
-.PHONY: all deps build run test lint fmt bench clean install uninstall
+.PHONY: all deps build run test lint fmt bench clean install uninstall pyvenv
 
 all: build
 
@@ -36,8 +36,24 @@ run: build
 	./target/release/dsloc run --config config/sim.toml --maps $(OUT)/maps --record $(OUT)/run.mcap
 	./target/release/dsloc replay $(OUT)/run.mcap --config config/sim.toml
 
-test: deps
+test: deps pyvenv
 	$(CARGO) test --workspace
+
+# The Python example's environment (examples/python, tests/daemon_ipc.rs): target/pyvenv with
+# the iceoryx2 package of the crate's version. Creates the venv when absent, installs the
+# package when it is missing or of another version; keeps whatever else the venv holds.
+PYVENV_IOX2 := 0.10.0
+pyvenv:
+	@py=target/pyvenv/bin/python; \
+	if $$py -c 'import sys, importlib.metadata as m; sys.exit(m.version("iceoryx2") != "$(PYVENV_IOX2)")' 2>/dev/null; then exit 0; fi; \
+	if [ ! -x $$py ]; then \
+	  command -v python3 >/dev/null || { echo "dsloc: python3 not found; apt-get install python3 python3-venv" >&2; exit 1; }; \
+	  echo "dsloc: creating target/pyvenv"; \
+	  python3 -m venv target/pyvenv || { echo "dsloc: python3 -m venv failed; apt-get install python3-venv, remove target/pyvenv and retry" >&2; exit 1; }; \
+	fi; \
+	echo "dsloc: installing iceoryx2==$(PYVENV_IOX2) into target/pyvenv"; \
+	$$py -m pip install --quiet --disable-pip-version-check "iceoryx2==$(PYVENV_IOX2)" \
+	  || { echo "dsloc: pip could not install iceoryx2==$(PYVENV_IOX2) into target/pyvenv" >&2; exit 1; }
 
 lint: deps
 	$(CARGO) fmt --all -- --check

@@ -232,7 +232,7 @@ fn write_cost_per_step() {
         let mv = if r > 0.0 {
             Move::Translate { mm: r }
         } else {
-            Move::Rotate { rad: (-r as f64).to_radians() }
+            Move::Rotate { rad: (-r).to_radians() }
         };
         pose = match mv {
             Move::Translate { mm } => pose.compose(&Pose2::new(mm, 0.0, 0.0)),

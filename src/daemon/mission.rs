@@ -19,6 +19,8 @@ pub enum Goal {
 #[derive(Debug, Clone, Default)]
 pub struct Mission {
     goals: VecDeque<Goal>,
+    /// The route again, when it repeats.
+    patrol: Option<Vec<Goal>>,
 }
 
 /// What the mission asks for next.
@@ -42,16 +44,18 @@ impl Mission {
             })
             .collect();
         goals.extend(route.moves.iter().filter_map(|m| parse_move(m).ok()).map(Goal::Move));
-        Mission { goals }
+        let patrol = (route.repeat && !goals.is_empty()).then(|| goals.iter().copied().collect());
+        Mission { goals, patrol }
     }
 
     pub fn push(&mut self, goal: Goal) {
         self.goals.push_back(goal);
     }
 
-    /// Drop every goal.
+    /// Drop every goal (a patrol too).
     pub fn cancel(&mut self) {
         self.goals.clear();
+        self.patrol = None;
     }
 
     /// The goal being pursued.
@@ -72,18 +76,38 @@ impl Mission {
         params: &PlannerParams,
         mut reached: impl FnMut(&Goal),
     ) -> Next {
+        // A patrol starts over; a round that needs no move at all ends it (nothing to do).
+        let mut rounds = 0;
+        loop {
+            if let Some(mv) = self.next_of_queue(pose, params, &mut reached) {
+                return Next::Move(mv);
+            }
+            match &self.patrol {
+                Some(route) if rounds == 0 => self.goals.extend(route.iter().copied()),
+                _ => return Next::Done,
+            }
+            rounds += 1;
+        }
+    }
+
+    fn next_of_queue(
+        &mut self,
+        pose: &Pose2,
+        params: &PlannerParams,
+        reached: &mut impl FnMut(&Goal),
+    ) -> Option<Move> {
         while let Some(goal) = self.goals.front().copied() {
             match goal {
                 Goal::Move(mv) => {
                     self.goals.pop_front();
-                    return Next::Move(mv);
+                    return Some(mv);
                 }
                 Goal::Pose { pose: target, use_heading } => {
                     // Without a heading the current one is as good as any.
                     let theta = if use_heading { target.theta_rad } else { pose.theta_rad };
                     let target = Pose2::new(target.z_mm, target.y_mm, theta);
                     match next_move(pose, &target, params) {
-                        Plan::Move(mv) => return Next::Move(mv),
+                        Plan::Move(mv) => return Some(mv),
                         Plan::Arrived => {
                             reached(&goal);
                             self.goals.pop_front();
@@ -92,7 +116,7 @@ impl Mission {
                 }
             }
         }
-        Next::Done
+        None
     }
 }
 
@@ -106,6 +130,7 @@ mod tests {
         let route = RouteParams {
             waypoints: vec![Waypoint { z_mm: 600.0, y_mm: 0.0, theta_deg: None }],
             moves: vec!["R20".into()],
+            repeat: false,
         };
         let mut m = Mission::from_route(&route);
         let p = PlannerParams::default();
@@ -119,6 +144,23 @@ mod tests {
         assert_eq!(rotate, Next::Move(Move::Rotate { rad: 20f64.to_radians() }));
         assert_eq!(reached, 1);
         assert_eq!(m.next(&there, &p, |_| reached += 1), Next::Done);
+    }
+
+    #[test]
+    fn a_patrol_starts_over() {
+        let route = RouteParams {
+            waypoints: vec![],
+            moves: vec!["T500".into(), "R-30".into()],
+            repeat: true,
+        };
+        let mut m = Mission::from_route(&route);
+        let p = PlannerParams::default();
+        let moves: Vec<Next> = (0..5).map(|_| m.next(&Pose2::default(), &p, |_| {})).collect();
+        assert_eq!(moves[0], moves[2]);
+        assert_eq!(moves[1], moves[3]);
+        assert_eq!(moves[4], Next::Move(Move::Translate { mm: 500.0 }));
+        m.cancel();
+        assert_eq!(m.next(&Pose2::default(), &p, |_| {}), Next::Done);
     }
 
     #[test]

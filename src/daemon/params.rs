@@ -62,6 +62,8 @@ pub struct RouteParams {
     /// Moves to make in turn, open loop: "T<mm>" translates, "R<degrees>" rotates (CCW
     /// positive). Each is checked against `[planner]`'s bounds.
     pub moves: Vec<String>,
+    /// Start the route again once it is done (a patrol), instead of going on to received goals.
+    pub repeat: bool,
 }
 
 /// A goal pose: mm, mm, degrees (the heading is turned to when `theta_deg` is given).

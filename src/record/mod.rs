@@ -18,15 +18,16 @@
 //! | `/odometry` | `dsloc.Odometry` (json) | the commanded move and what the encoders measured |
 //! | `/pose/exact` | `dsloc.Pose` (json) | a pose in the robot's units (mm, rad) and its flags |
 //! | `/pose` | `foxglove.PoseInFrame` (protobuf) | the same pose in frame `map`, metres (REP-103) |
+//! | `/tf` | `foxglove.FrameTransform` (protobuf) | the same pose as the transform `map` → `base_link` |
 //! | `/laser/points` | `foxglove.PointCloud` (protobuf) | a laser profile in frame `base_link`, metres |
 //! | any other | `dsloc.Json` (json) | free JSON, e.g. each step's report ([`Recorder::json`]) |
 //!
 //! A frame is one `dsloc.*Frame` message followed at once by its images; the images carry the
 //! pixels, the JSON message the exact sequence number and stamps. Every message's MCAP log time
 //! (and publish time) is the device stamp it carries, in nanoseconds of the device's monotonic
-//! clock, so Foxglove's timeline is the robot's. `/pose` and `/laser/points` are for viewing
-//! only: the reader skips them (the exact pose is `/pose/exact`), as it skips channels of other
-//! writers.
+//! clock, so Foxglove's timeline is the robot's. `/pose`, `/tf` and `/laser/points` are for
+//! viewing only (with `/tf`, Foxglove's 3D panel places each laser profile in the map): the
+//! reader skips them (the exact pose is `/pose/exact`), as it skips channels of other writers.
 //!
 //! Floating-point values round-trip exactly: JSON numbers are written in the shortest form that
 //! parses back to the same `f64` (serde_json with `float_roundtrip`), and the non-finite values
@@ -85,11 +86,13 @@ pub const ODOMETRY_TOPIC: &str = "/odometry";
 pub const POSE_EXACT_TOPIC: &str = "/pose/exact";
 /// Topic of the poses for Foxglove (`foxglove.PoseInFrame`, frame `map`, metres).
 pub const POSE_TOPIC: &str = "/pose";
+/// Topic of the poses as transforms `map` → `base_link` for Foxglove (`foxglove.FrameTransform`).
+pub const TF_TOPIC: &str = "/tf";
 /// Topic of the laser profiles for Foxglove (`foxglove.PointCloud`, frame `base_link`).
 pub const LASER_POINTS_TOPIC: &str = "/laser/points";
 
 /// The topics [`Recorder`] writes itself; [`Recorder::json`] refuses them.
-pub const RESERVED_TOPICS: [&str; 10] = [
+pub const RESERVED_TOPICS: [&str; 11] = [
     LASER_FRAME_TOPIC,
     LASER_IMAGE_TOPIC,
     LASER_IMAGE_OFF_TOPIC,
@@ -99,6 +102,7 @@ pub const RESERVED_TOPICS: [&str; 10] = [
     ODOMETRY_TOPIC,
     POSE_EXACT_TOPIC,
     POSE_TOPIC,
+    TF_TOPIC,
     LASER_POINTS_TOPIC,
 ];
 

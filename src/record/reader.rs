@@ -5,7 +5,7 @@ use super::{
     JSON_SCHEMA_NAME, LASER_FRAME_SCHEMA, LASER_FRAME_TOPIC, LASER_IMAGE_OFF_TOPIC,
     LASER_IMAGE_TOPIC, LASER_POINTS_TOPIC, METADATA_NAME, ODOMETRY_SCHEMA, ODOMETRY_TOPIC,
     POSE_EXACT_TOPIC, POSE_SCHEMA, POSE_TOPIC, STEREO_FRAME_SCHEMA, STEREO_FRAME_TOPIC,
-    STEREO_LEFT_TOPIC, STEREO_RIGHT_TOPIC,
+    STEREO_LEFT_TOPIC, STEREO_RIGHT_TOPIC, TF_TOPIC,
 };
 use dsloc_hal::{FrameMeta, GrayImage, LaserFrame, Odometry, Pose2, Stamp, StereoFrame};
 use foxglove::messages::RawImage;
@@ -228,7 +228,7 @@ enum Kind {
     StereoRight,
     Odometry,
     PoseExact,
-    /// `/pose` and `/laser/points`: for viewing, skipped.
+    /// `/pose`, `/tf` and `/laser/points`: for viewing, skipped.
     View,
     /// A [`super::Recorder::json`] channel.
     Json,
@@ -248,6 +248,7 @@ fn expected(topic: &str) -> Option<(&'static str, Kind)> {
         ODOMETRY_TOPIC => (ODOMETRY_SCHEMA, Kind::Odometry),
         POSE_EXACT_TOPIC => (POSE_SCHEMA, Kind::PoseExact),
         POSE_TOPIC => ("foxglove.PoseInFrame", Kind::View),
+        TF_TOPIC => ("foxglove.FrameTransform", Kind::View),
         LASER_POINTS_TOPIC => ("foxglove.PointCloud", Kind::View),
         _ => return None,
     })

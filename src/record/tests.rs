@@ -2,7 +2,7 @@
 
 use super::*;
 use dsloc_hal::{FrameMeta, GrayImage};
-use foxglove::messages::{PointCloud, PoseInFrame, RawImage};
+use foxglove::messages::{FrameTransform, PointCloud, PoseInFrame, RawImage};
 use foxglove::Decode;
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -209,6 +209,7 @@ fn foxglove_messages_carry_the_device_time_and_metres() {
             "/stereo/right",
             "/pose/exact",
             "/pose",
+            "/tf",
             "/laser/points"
         ]
     );
@@ -231,7 +232,14 @@ fn foxglove_messages_carry_the_device_time_and_metres() {
     let yaw = 2.0 * q.z.atan2(q.w);
     assert!((yaw - theta).abs() < 1e-12 && q.x == 0.0 && q.y == 0.0, "{q:?}");
 
-    let (_, schema, _, data) = &msgs[8];
+    let (_, schema, log_time, data) = &msgs[8];
+    assert_eq!((schema.as_str(), *log_time), ("foxglove.FrameTransform", 12_345_678_901));
+    let tf = FrameTransform::decode(data.as_slice()).unwrap();
+    assert_eq!((tf.parent_frame_id.as_str(), tf.child_frame_id.as_str()), ("map", "base_link"));
+    assert_eq!(tf.translation.unwrap(), pos);
+    assert_eq!(tf.rotation.unwrap(), q);
+
+    let (_, schema, _, data) = &msgs[9];
     assert_eq!(schema, "foxglove.PointCloud");
     let cloud = PointCloud::decode(data.as_slice()).unwrap();
     assert_eq!((cloud.frame_id.as_str(), cloud.point_stride), ("base_link", 12));
@@ -258,7 +266,7 @@ fn a_finished_file_has_a_summary_with_every_channel() {
     want.sort();
     assert_eq!(topics, want);
     let stats = summary.stats.unwrap();
-    assert_eq!(stats.message_count, 3 + 3 + 1 + 2 + 1);
+    assert_eq!(stats.message_count, 3 + 3 + 1 + 3 + 1);
 }
 
 /// Length of the file after each flush, and every event written before it.

@@ -5,13 +5,14 @@ use super::{
     CHUNK_SIZE, FORMAT_VERSION, JSON_SCHEMA_NAME, LASER_FRAME_SCHEMA, LASER_FRAME_TOPIC,
     LASER_IMAGE_OFF_TOPIC, LASER_IMAGE_TOPIC, LASER_POINTS_TOPIC, METADATA_NAME, ODOMETRY_SCHEMA,
     ODOMETRY_TOPIC, POSE_EXACT_TOPIC, POSE_SCHEMA, POSE_TOPIC, RESERVED_TOPICS,
-    STEREO_FRAME_SCHEMA, STEREO_FRAME_TOPIC, STEREO_LEFT_TOPIC, STEREO_RIGHT_TOPIC,
+    STEREO_FRAME_SCHEMA, STEREO_FRAME_TOPIC, STEREO_LEFT_TOPIC, STEREO_RIGHT_TOPIC, TF_TOPIC,
 };
 use dsloc_hal::{GrayImage, LaserFrame, Move, Odometry, Pose2, Stamp, StereoFrame};
 use foxglove::bytes::Bytes;
 use foxglove::messages::packed_element_field::NumericType;
 use foxglove::messages::{
-    PackedElementField, PointCloud, Pose, PoseInFrame, Quaternion, RawImage, Timestamp, Vector3,
+    FrameTransform, PackedElementField, PointCloud, Pose, PoseInFrame, Quaternion, RawImage,
+    Timestamp, Vector3,
 };
 use foxglove::Encode;
 use std::collections::{BTreeMap, HashMap};
@@ -42,10 +43,11 @@ enum Fixed {
     Odometry,
     PoseExact,
     Pose,
+    Tf,
     LaserPoints,
 }
 
-const FIXED: [Fixed; 10] = [
+const FIXED: [Fixed; 11] = [
     Fixed::LaserFrame,
     Fixed::LaserImage,
     Fixed::LaserImageOff,
@@ -55,6 +57,7 @@ const FIXED: [Fixed; 10] = [
     Fixed::Odometry,
     Fixed::PoseExact,
     Fixed::Pose,
+    Fixed::Tf,
     Fixed::LaserPoints,
 ];
 
@@ -107,6 +110,7 @@ impl Fixed {
             Fixed::Odometry => json_spec(ODOMETRY_TOPIC, ODOMETRY_SCHEMA, json_schema::ODOMETRY),
             Fixed::PoseExact => json_spec(POSE_EXACT_TOPIC, POSE_SCHEMA, json_schema::POSE),
             Fixed::Pose => foxglove_spec::<PoseInFrame>(POSE_TOPIC),
+            Fixed::Tf => foxglove_spec::<FrameTransform>(TF_TOPIC),
             Fixed::LaserPoints => foxglove_spec::<PointCloud>(LASER_POINTS_TOPIC),
         }
     }
@@ -266,7 +270,9 @@ impl Recorder {
 
     /// Record a pose of the robot in the map (mm, rad; Z forward, Y left, θ CCW) with the
     /// caller's flags: exactly on `/pose/exact`, and for Foxglove on `/pose` as a
-    /// `foxglove.PoseInFrame` in frame `map` (metres, x = Z, y = Y, yaw θ about z).
+    /// `foxglove.PoseInFrame` in frame `map` (metres, x = Z, y = Y, yaw θ about z) and on
+    /// `/tf` as the transform `map` → `base_link`. Record the one pose the robot believes,
+    /// once a step; estimates belong in [`Recorder::json`].
     pub fn pose(&mut self, stamp: Stamp, pose: &Pose2, flags: u32) -> Result<(), RecordError> {
         let msg = PoseMsg {
             stamp_ns: stamp.0,
@@ -277,15 +283,25 @@ impl Recorder {
         };
         self.write_json(Fixed::PoseExact, stamp, &msg)?;
         let (s, c) = (pose.theta_rad / 2.0).sin_cos();
+        let position = Vector3 { x: pose.z_mm / 1000.0, y: pose.y_mm / 1000.0, z: 0.0 };
+        let orientation = Quaternion { x: 0.0, y: 0.0, z: s, w: c };
         let msg = PoseInFrame {
             timestamp: Some(timestamp(stamp)),
             frame_id: MAP_FRAME.to_string(),
             pose: Some(Pose {
-                position: Some(Vector3 { x: pose.z_mm / 1000.0, y: pose.y_mm / 1000.0, z: 0.0 }),
-                orientation: Some(Quaternion { x: 0.0, y: 0.0, z: s, w: c }),
+                position: Some(position.clone()),
+                orientation: Some(orientation.clone()),
             }),
         };
-        self.write_protobuf(Fixed::Pose, stamp, &msg)
+        self.write_protobuf(Fixed::Pose, stamp, &msg)?;
+        let msg = FrameTransform {
+            timestamp: Some(timestamp(stamp)),
+            parent_frame_id: MAP_FRAME.to_string(),
+            child_frame_id: ROBOT_FRAME.to_string(),
+            translation: Some(position),
+            rotation: Some(orientation),
+        };
+        self.write_protobuf(Fixed::Tf, stamp, &msg)
     }
 
     /// Record a laser profile, points `(z_mm, y_mm)` in the robot frame (forward, left), as a
@@ -497,6 +513,7 @@ impl Fixed {
             Fixed::Odometry => ODOMETRY_TOPIC,
             Fixed::PoseExact => POSE_EXACT_TOPIC,
             Fixed::Pose => POSE_TOPIC,
+            Fixed::Tf => TF_TOPIC,
             Fixed::LaserPoints => LASER_POINTS_TOPIC,
         }
     }

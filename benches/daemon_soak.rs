@@ -1,0 +1,117 @@
+//! The daemon's loop on the simulated lab for many steps (a patrol of config/sim.toml's route):
+//! capture-to-publish time of each step and the process's resident memory as it goes.
+//!
+//! `cargo bench --bench daemon_soak` (1,000 steps, ~8 min on 2 cores);
+//! `DSLOC_SOAK_STEPS=100 cargo bench --bench daemon_soak` for a short run.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+
+use dsloc::config::Config;
+use dsloc::daemon::{self, Observer, RunOptions, StepEvent};
+use dsloc::notify::Notifier;
+use std::path::Path;
+use std::sync::atomic::AtomicBool;
+use std::sync::Arc;
+use std::time::Instant;
+
+/// Resident set size of this process, MiB.
+fn rss_mib() -> f64 {
+    let status = std::fs::read_to_string("/proc/self/status").unwrap_or_default();
+    let kib = status
+        .lines()
+        .find_map(|l| l.strip_prefix("VmRSS:"))
+        .and_then(|v| v.trim().trim_end_matches("kB").trim().parse::<f64>().ok())
+        .unwrap_or(f64::NAN);
+    kib / 1024.0
+}
+
+struct Soak {
+    capture_to_publish_ms: Vec<f64>,
+    capture_ms: Vec<f64>,
+    localize_ms: Vec<f64>,
+    rss: Vec<(u64, f64)>,
+    not_localized: u64,
+    started: Instant,
+}
+
+impl Observer for Soak {
+    fn step(&mut self, ev: &StepEvent<'_>) {
+        let r = ev.report;
+        if r.step > 0 {
+            self.capture_to_publish_ms.push(r.capture_to_publish_ms);
+            self.capture_ms.push(r.capture_ms);
+            self.localize_ms.push(r.localize_ms);
+        }
+        if ev.localized.accepted.is_err() {
+            self.not_localized += 1;
+        }
+        if r.step % 50 == 0 {
+            let rss = rss_mib();
+            self.rss.push((r.step, rss));
+            eprintln!(
+                "step {:>5}: RSS {rss:>6.1} MiB, {:.0} s",
+                r.step,
+                self.started.elapsed().as_secs_f64()
+            );
+        }
+    }
+}
+
+fn quantile(v: &[f64], q: f64) -> f64 {
+    let mut v = v.to_vec();
+    v.sort_by(f64::total_cmp);
+    v.get(((v.len().max(1) - 1) as f64 * q).round() as usize).copied().unwrap_or(f64::NAN)
+}
+
+fn main() {
+    // `cargo bench` passes --bench; nothing to parse.
+    let steps: u64 =
+        std::env::var("DSLOC_SOAK_STEPS").ok().and_then(|s| s.parse().ok()).unwrap_or(1000);
+    dsloc::heap::keep_freed_memory();
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("config/sim.toml");
+    let mut config = Config::load(&path).unwrap();
+    config.daemon.ipc_prefix = format!("dsloc_soak_{}_", std::process::id());
+    config.daemon.route.repeat = true;
+    config.sim.base.time_scale = 0.02;
+    let options = RunOptions {
+        record: None,
+        max_steps: Some(steps),
+        shutdown: Arc::new(AtomicBool::new(false)),
+        notifier: Arc::new(Notifier::disabled()),
+    };
+    let mut soak = Soak {
+        capture_to_publish_ms: Vec::new(),
+        capture_ms: Vec::new(),
+        localize_ms: Vec::new(),
+        rss: Vec::new(),
+        not_localized: 0,
+        started: Instant::now(),
+    };
+    let outcome = daemon::run(&config, &options, &mut soak).unwrap();
+    let c = &soak.capture_to_publish_ms;
+    println!(
+        "daemon soak: {} steps in {:.0} s, {} not localized",
+        outcome.steps,
+        soak.started.elapsed().as_secs_f64(),
+        soak.not_localized
+    );
+    println!(
+        "capture-to-publish ms: median {:.1}, p90 {:.1}, p99 {:.1}, max {:.1} (capture median {:.1}, localize median {:.1})",
+        quantile(c, 0.5),
+        quantile(c, 0.9),
+        quantile(c, 0.99),
+        quantile(c, 1.0),
+        quantile(&soak.capture_ms, 0.5),
+        quantile(&soak.localize_ms, 0.5)
+    );
+    let first_half: Vec<f64> =
+        soak.rss.iter().filter(|(s, _)| *s >= 50 && *s < steps / 2).map(|r| r.1).collect();
+    let second_half: Vec<f64> =
+        soak.rss.iter().filter(|(s, _)| *s >= steps / 2).map(|r| r.1).collect();
+    let peak = soak.rss.iter().map(|r| r.1).fold(0.0, f64::max);
+    println!(
+        "RSS MiB: at step 50 {:.1}, median of the first half {:.1}, of the second half {:.1}, peak {peak:.1}",
+        soak.rss.iter().find(|r| r.0 == 50).map_or(f64::NAN, |r| r.1),
+        quantile(&first_half, 0.5),
+        quantile(&second_half, 0.5)
+    );
+}
