@@ -288,10 +288,7 @@ impl Recorder {
         let msg = PoseInFrame {
             timestamp: Some(timestamp(stamp)),
             frame_id: MAP_FRAME.to_string(),
-            pose: Some(Pose {
-                position: Some(position.clone()),
-                orientation: Some(orientation.clone()),
-            }),
+            pose: Some(Pose { position: Some(position), orientation: Some(orientation) }),
         };
         self.write_protobuf(Fixed::Pose, stamp, &msg)?;
         let msg = FrameTransform {

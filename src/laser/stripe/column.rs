@@ -87,7 +87,7 @@ impl<'a> Work<'a> {
         let mut r = rows.start;
         while r < rows.end {
             let (b, b_end) = (r / BLOCK, (r / BLOCK + 1) * BLOCK);
-            if r % BLOCK == 0 && b_end <= rows.end {
+            if r.is_multiple_of(BLOCK) && b_end <= rows.end {
                 best = best.max(self.block_max.get(b * self.width + c).copied().unwrap_or(best));
                 r = b_end;
             } else {

@@ -72,7 +72,7 @@ fn columns_without_stripe_give_no_peak() {
 #[test]
 fn ambient_subtraction_removes_a_bright_background() {
     // Bright horizontal bars in the background: without the off frame they compete.
-    let bars = |r: u32| if (r / 10) % 3 == 0 { 140.0 } else { 20.0 };
+    let bars = |r: u32| if (r / 10).is_multiple_of(3) { 140.0 } else { 20.0 };
     let make = |stripe: bool, seed: u64| {
         let mut rng = Pcg64::seed_from_u64(seed);
         let px = (0..80u32 * 90)
