@@ -44,7 +44,7 @@ impl Observer for Soak {
         if ev.localized.accepted.is_err() {
             self.not_localized += 1;
         }
-        if r.step % 50 == 0 {
+        if r.step.is_multiple_of(50) {
             let rss = rss_mib();
             self.rss.push((r.step, rss));
             eprintln!(

@@ -105,9 +105,9 @@ fn the_lab_route_is_driven_closed_loop_and_replays_bit_for_bit() {
         drift.z_mm.hypot(drift.y_mm) < 60.0 && drift.theta_rad.abs().to_degrees() < 1.5,
         "{drift:?}"
     );
-    let mut dz: Vec<f64> = watch.fused_errors.iter().map(|e| e.0).collect();
-    let mut dth: Vec<f64> = watch.fused_errors.iter().map(|e| e.1).collect();
-    let (mz, mth) = (support::quantile(&mut dz, 0.5), support::quantile(&mut dth, 0.5));
+    let dz: Vec<f64> = watch.fused_errors.iter().map(|e| e.0).collect();
+    let dth: Vec<f64> = watch.fused_errors.iter().map(|e| e.1).collect();
+    let (mz, mth) = (support::quantile(&dz, 0.5), support::quantile(&dth, 0.5));
     println!(
         "fused step error median {mz:.2} mm {mth:.3}°, max {:.2} mm",
         dz.iter().cloned().fold(0.0, f64::max)

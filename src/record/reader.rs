@@ -33,7 +33,9 @@ pub struct Recording {
 impl Recording {
     /// Open `path`: it must start with the MCAP magic ([`RecordError::NotMcap`]), then the
     /// `dsloc` metadata record ([`RecordError::NotDsloc`]) of version
-    /// [`super::FORMAT_VERSION`] ([`RecordError::UnsupportedVersion`]).
+    /// [`super::FORMAT_VERSION`] ([`RecordError::UnsupportedVersion`]). A file cut before the
+    /// end of that record is [`RecordError::Truncated`] with no events; one too short for the
+    /// magic (an empty file, say) is [`RecordError::NotMcap`].
     pub fn open(path: &Path) -> Result<Recording, RecordError> {
         let mut file = File::open(path)
             .map_err(|source| RecordError::Open { path: path.to_path_buf(), source })?;

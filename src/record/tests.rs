@@ -481,3 +481,10 @@ fn the_json_schemas_are_json() {
         assert!(v.get("title").is_some(), "{schema}");
     }
 }
+
+#[test]
+fn the_recorder_can_move_to_another_thread() {
+    fn send<T: Send>() {}
+    send::<Recorder>();
+    send::<Recording>();
+}

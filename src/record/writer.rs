@@ -96,22 +96,18 @@ fn json_spec(topic: &'static str, name: &str, schema: &str) -> ChannelSpec {
 
 impl Fixed {
     fn spec(self) -> ChannelSpec {
+        let topic = self.topic();
         match self {
-            Fixed::LaserFrame => {
-                json_spec(LASER_FRAME_TOPIC, LASER_FRAME_SCHEMA, json_schema::LASER_FRAME)
+            Fixed::LaserFrame => json_spec(topic, LASER_FRAME_SCHEMA, json_schema::LASER_FRAME),
+            Fixed::StereoFrame => json_spec(topic, STEREO_FRAME_SCHEMA, json_schema::STEREO_FRAME),
+            Fixed::Odometry => json_spec(topic, ODOMETRY_SCHEMA, json_schema::ODOMETRY),
+            Fixed::PoseExact => json_spec(topic, POSE_SCHEMA, json_schema::POSE),
+            Fixed::LaserImage | Fixed::LaserImageOff | Fixed::StereoLeft | Fixed::StereoRight => {
+                foxglove_spec::<RawImage>(topic)
             }
-            Fixed::LaserImage => foxglove_spec::<RawImage>(LASER_IMAGE_TOPIC),
-            Fixed::LaserImageOff => foxglove_spec::<RawImage>(LASER_IMAGE_OFF_TOPIC),
-            Fixed::StereoFrame => {
-                json_spec(STEREO_FRAME_TOPIC, STEREO_FRAME_SCHEMA, json_schema::STEREO_FRAME)
-            }
-            Fixed::StereoLeft => foxglove_spec::<RawImage>(STEREO_LEFT_TOPIC),
-            Fixed::StereoRight => foxglove_spec::<RawImage>(STEREO_RIGHT_TOPIC),
-            Fixed::Odometry => json_spec(ODOMETRY_TOPIC, ODOMETRY_SCHEMA, json_schema::ODOMETRY),
-            Fixed::PoseExact => json_spec(POSE_EXACT_TOPIC, POSE_SCHEMA, json_schema::POSE),
-            Fixed::Pose => foxglove_spec::<PoseInFrame>(POSE_TOPIC),
-            Fixed::Tf => foxglove_spec::<FrameTransform>(TF_TOPIC),
-            Fixed::LaserPoints => foxglove_spec::<PointCloud>(LASER_POINTS_TOPIC),
+            Fixed::Pose => foxglove_spec::<PoseInFrame>(topic),
+            Fixed::Tf => foxglove_spec::<FrameTransform>(topic),
+            Fixed::LaserPoints => foxglove_spec::<PointCloud>(topic),
         }
     }
 }
@@ -150,9 +146,8 @@ impl std::fmt::Debug for Recorder {
 
 impl Recorder {
     /// Create (or truncate) `path` and start a recording compressed with zstd level 1, the
-    /// default.
-    /// The header, the `dsloc` metadata record and every channel are on disk when this
-    /// returns.
+    /// default. The header, the `dsloc` metadata record and every channel are on disk when
+    /// this returns.
     pub fn create(path: &Path) -> Result<Recorder, RecordError> {
         Self::create_with(path, Compression::default())
     }
