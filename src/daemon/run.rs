@@ -16,7 +16,7 @@ use crate::notify::Notifier;
 use crate::planner::check_move;
 use crate::record::{RecordError, Recorder};
 use crate::vision::CalibrationError;
-use dsloc_hal::{clock, ErrorKind, Move, Odometry, Pose2, WheelController, WheelError};
+use dsloc_hal::{clock, ErrorKind, Move, Odometry, Pose2, WheelController, WheelError, WheelState};
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
@@ -480,6 +480,11 @@ impl<'a> Daemon<'a> {
         mv: Move,
         observer: &mut dyn Observer,
     ) -> Result<Option<(Move, Odometry)>, DaemonError> {
+        // A faulty controller gets no command: stand until it is well, then re-localize.
+        if matches!(self.wheel.status(), Ok(s) if s.state == WheelState::Fault) {
+            self.await_no_fault(observer);
+            return Ok(None);
+        }
         let before = self.wheel.with(|w| w.cumulative_odometry()).and_then(|r| r);
         self.enter(DaemonState::Move, &format!("{mv:?}"), observer);
         let timeout = Duration::from_secs_f64(self.config.daemon.move_timeout_s);
@@ -521,7 +526,7 @@ impl<'a> Daemon<'a> {
         loop {
             if !gone {
                 match self.wheel.stop() {
-                    Ok(()) => return,
+                    Ok(()) => return self.await_no_fault(observer),
                     Err(e) if e.kind() == ErrorKind::Disconnected => {}
                     Err(e) => {
                         tracing::warn!("stopping the base: {e}");
@@ -547,6 +552,26 @@ impl<'a> Daemon<'a> {
                     self.pause(backoff);
                     backoff = (backoff * 2).min(max);
                 }
+            }
+        }
+    }
+
+    /// While the controller reports a fault (motor, bumper, power), stand in the fault state
+    /// and ask again with backoff: no move is commanded to a faulty device.
+    fn await_no_fault(&mut self, observer: &mut dyn Observer) {
+        let mut backoff = Duration::from_millis(self.config.daemon.reconnect_initial_ms);
+        let max = Duration::from_millis(self.config.daemon.reconnect_max_ms);
+        while !self.stopping() {
+            match self.wheel.status() {
+                Ok(s) if s.state == WheelState::Fault => {
+                    self.faults += 1;
+                    let detail = format!("wheel controller fault: {}", s.detail);
+                    tracing::warn!("{detail}; asking again in {} ms", backoff.as_millis());
+                    self.enter(DaemonState::Fault, &detail, observer);
+                    self.pause(backoff);
+                    backoff = (backoff * 2).min(max);
+                }
+                _ => return,
             }
         }
     }
