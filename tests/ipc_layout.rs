@@ -183,7 +183,8 @@ fn python() -> PathBuf {
 #[test]
 fn python_ctypes_mirrors_match_the_rust_layout() {
     let script = repo().join("examples/python/dsloc_ipc.py");
-    let out = Command::new(python()).arg(&script).output().unwrap();
+    let out =
+        Command::new(python()).arg(&script).env("PYTHONDONTWRITEBYTECODE", "1").output().unwrap();
     assert!(out.status.success(), "{}: {}", script.display(), String::from_utf8_lossy(&out.stderr));
     let py: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     let all = layouts();

@@ -8,7 +8,8 @@
 //! steps, right before it enters `capture`, and every 20 ms while `idle`. So this command
 //! refuses to send when no process has the service open under the prefix, and after sending it
 //! keeps its publisher until `dsloc/status` shows the daemon took the goal: a `capture`
-//! transition, or 100 ms after an `idle` one; `stopped` means it was lost. Without either
+//! transition, or 100 ms after an `idle` one; `stopped` means it was lost. Then it stays
+//! 200 ms more for other subscribers (`dsloc echo goal`, polling every 10 ms). Without either
 //! within `--wait` seconds (an idle daemon makes no transition on a cancel, a long move none
 //! until it ends) it ends with a warning.
 
@@ -17,6 +18,9 @@ use anyhow::Context;
 use dsloc_hal::Pose2;
 use iceoryx2::prelude::*;
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
+
+/// How long the publisher stays after the daemon took the goal, for other subscribers.
+const LINGER: Duration = Duration::from_millis(200);
 
 #[derive(Debug, clap::Args)]
 pub(super) struct GoalArgs {
@@ -47,7 +51,10 @@ pub(super) struct GoalArgs {
 pub(super) fn run(args: &GoalArgs) -> anyhow::Result<()> {
     anyhow::ensure!(args.wait.is_finite() && args.wait >= 0.0, "--wait must be >= 0 seconds");
     let sequence = args.sequence.unwrap_or_else(|| {
-        SystemTime::now().duration_since(UNIX_EPOCH).map(|d| d.as_millis() as u64).unwrap_or_default()
+        SystemTime::now()
+            .duration_since(UNIX_EPOCH)
+            .map(|d| d.as_millis() as u64)
+            .unwrap_or_default()
     });
     let request = if args.cancel {
         GoalRequest::cancel(sequence)
@@ -103,6 +110,9 @@ pub(super) fn run(args: &GoalArgs) -> anyhow::Result<()> {
     match taken(&ipc, &status, &request, Duration::from_secs_f64(args.wait))? {
         Taken::Yes(state) => {
             println!("goal {sequence}: {what}: taken by the daemon (state {})", state.name());
+            // Other listeners (`dsloc echo goal`, loggers) look for it on their own schedule.
+            let end = Instant::now() + LINGER;
+            while Instant::now() < end && ipc.wait(Duration::from_millis(10)) {}
             Ok(())
         }
         Taken::Unconfirmed => {

@@ -367,6 +367,8 @@ impl<'a> Daemon<'a> {
                             last: why,
                         });
                     }
+                    // Give the goals up: only a new one (or a restart) makes the robot try again.
+                    self.mission.cancel();
                     self.enter(DaemonState::Fault, &format!("localization lost: {why}"), observer);
                     if !self.wait_for_goal(observer) {
                         return Ok(true);
@@ -380,6 +382,10 @@ impl<'a> Daemon<'a> {
                 continue;
             }
             failures = 0;
+            // The step limit ends the run on a localized pose, never after an unlocalized move.
+            if self.options.max_steps.is_some_and(|n| self.step >= n) {
+                return Ok(false);
+            }
             self.enter(DaemonState::Plan, "", observer);
             let (pose, _) = self.localizer.pose();
             let mut reached = Vec::new();

@@ -259,7 +259,8 @@ pub fn combine_all(sources: &[MassFunction]) -> Result<Combination, CombineError
             Err(e) => return Err(e),
         }
     }
-    Ok(Combination { mass, conflict: (-log_agreement.exp_m1()).clamp(0.0, 1.0) })
+    // `+ 0.0` turns the −0 of a conflict-free combination into 0.
+    Ok(Combination { mass, conflict: (-log_agreement.exp_m1()).clamp(0.0, 1.0) + 0.0 })
 }
 
 /// The combination and its conflict K.

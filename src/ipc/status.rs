@@ -54,7 +54,7 @@ impl DaemonState {
     }
 }
 
-/// The daemon's status. `#[repr(C)]`; 176 bytes.
+/// The daemon's status. `#[repr(C)]`; 168 bytes.
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
 #[repr(C)]
 #[type_name("dsloc_StatusReport_v1")]
@@ -63,7 +63,8 @@ pub struct StatusReport {
     pub version: u32,
     /// A [`DaemonState`] wire value.
     pub state: u32,
-    /// The step being worked on.
+    /// The step being worked on: capture, localize and publish give the step they localize;
+    /// plan and move the step their move leads to (one more).
     pub step: u64,
     /// When the state was entered, CLOCK_MONOTONIC ns.
     pub stamp_ns: u64,

@@ -62,7 +62,7 @@ impl SensorReport {
     }
 }
 
-/// One localization step. `#[repr(C)]`; 392 bytes.
+/// One localization step. `#[repr(C)]`; 368 bytes.
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
 #[repr(C)]
 #[type_name("dsloc_StepReport_v1")]
