@@ -12,9 +12,10 @@ mod daemon_support;
 use daemon_support::*;
 use dsloc::daemon::{run_on, NoObserver};
 use dsloc::devices;
-use dsloc::ipc::{DaemonState, Ipc, PoseSubscriber};
+use dsloc::ipc::{DaemonState, PoseSubscriber};
 use dsloc::record::{RecordError, Recorded};
 use dsloc_hal::geometry::wrap_angle;
+use dsloc_hal::serial::protocol::StateWord;
 use dsloc_hal::sim::controller::ReplyFilter;
 use dsloc_hal::sim::laser::CameraFault;
 use std::os::unix::process::ExitStatusExt;
@@ -28,7 +29,12 @@ const MS: Duration = Duration::from_millis(1);
 /// A laser camera that times out for fewer attempts than the retries is absorbed; one that
 /// times out on every attempt leaves its step to SIFT (laser U = 1, the failure names the
 /// camera); a stereo pair that hangs past the capture timeout leaves its step to the laser, and
-/// its late frame is not taken for the next step's.
+/// its late pair is not taken for a later step's. A sensor that missed a step rejoins one step
+/// later (it needs a view of its own to match against).
+///
+/// The steps are those of the lab route with these seeds, where both sensors work on their own
+/// at the faulted steps (1, 5, 10) and the ones after (on the route SIFT also fails by itself
+/// at step 8, the laser at steps 2 and 3: not faults of this test).
 #[test]
 fn a_camera_timeout_is_retried_then_the_step_goes_on_with_the_other_sensor() {
     let _one = one_at_a_time();
@@ -45,66 +51,66 @@ fn a_camera_timeout_is_retried_then_the_step_goes_on_with_the_other_sensor() {
     // Injected while step n is published: they hit step n + 1's capture.
     let mut watch = Watch::new(sim.truth.clone()).on_step(|s| match s.report.step {
         0 => laser.fail_next(retries, timeout),
-        2 => laser.fail_next(retries + 1, timeout),
-        5 => stereo.fail_next(1, hang),
+        4 => laser.fail_next(retries + 1, timeout),
+        9 => stereo.fail_next(1, hang),
         _ => {}
     });
     let t = Instant::now();
-    let outcome = run_on(&config, devices, &options(9, None), &mut watch)
+    let outcome = run_on(&config, devices, &options(13, None), &mut watch)
         .unwrap_or_else(|e| panic!("{e}\n{}", watch.trace()));
-    eprintln!("9 steps in {:.1} s, {} faults", t.elapsed().as_secs_f64(), outcome.faults);
-    assert_eq!(outcome.steps, 9, "{}", watch.trace());
+    eprintln!("13 steps in {:.1} s, {} faults", t.elapsed().as_secs_f64(), outcome.faults);
+    let summary = watch.summary();
+    eprintln!("{summary}");
+    assert_eq!(outcome.steps, 13, "{}", watch.trace());
     assert_eq!((laser.injected(), laser.pending()), (2 * retries as u64 + 1, 0));
     assert_eq!((stereo.injected(), stereo.pending()), (1, 0));
 
     // Step 1: `retries` timeouts, then a frame; nothing of it shows but the time.
     let s1 = watch.step(1);
-    assert_eq!(s1.report.laser.valid, 1, "step 1 lost the laser: {:?}", s1.laser_failure);
+    assert_eq!(s1.report.laser.valid, 1, "{summary}");
     assert!(s1.report.capture_ms >= 40.0 * retries as f64, "{}", s1.report.capture_ms);
-    assert!(s1.accepted);
+    assert!(s1.accepted, "{summary}");
 
-    // Step 3: every attempt timed out; SIFT localizes the step alone.
-    let s3 = watch.step(3);
-    let r = &s3.report;
-    assert_eq!((r.laser.valid, r.laser.uncertainty), (0, 1.0), "{:?}", s3.laser_failure);
+    // Step 5: every attempt timed out; SIFT localizes the step alone.
+    let s5 = watch.step(5);
+    let r = &s5.report;
+    assert_eq!((r.laser.valid, r.laser.uncertainty), (0, 1.0), "{summary}");
     assert!(r.laser.failure().contains("sim:laser"), "{}", r.laser.failure());
-    let why = s3.laser_failure.as_deref().unwrap();
+    let why = s5.laser_failure.as_deref().unwrap();
     assert!(why.contains("no laser frame") && why.contains("no frame within 40 ms"), "{why}");
     assert!(r.capture_ms >= 40.0 * (retries + 1) as f64, "{}", r.capture_ms);
-    assert_eq!(r.vision.valid, 1, "{:?}", s3.vision_failure);
-    assert!(r.vision.uncertainty < 1.0);
-    assert!(s3.accepted, "step 3 was not localized by SIFT alone: {}", watch.trace());
+    assert!(r.vision.valid == 1 && r.vision.uncertainty < 1.0, "{summary}");
+    assert!(s5.accepted, "step 5 was not localized by SIFT alone:\n{summary}");
     let (fused, sift) = (r.fused_motion().unwrap(), r.vision.motion().unwrap());
     assert!((fused.z_mm - sift.z_mm).abs() < 3.0, "{fused:?} vs SIFT {sift:?}");
     assert!(wrap_angle(fused.theta_rad - sift.theta_rad).abs() < 0.2f64.to_radians());
-    // The robot went on, and the laser rejoins once it has a profile to match again.
-    assert!(watch.step(4).moved.is_some(), "no move after step 3: {}", watch.trace());
-    assert!(
-        (4..=6).any(|n| watch.step(n).report.laser.valid == 1),
-        "the laser never came back: {:?}",
-        (4..=6).map(|n| watch.step(n).laser_failure.clone()).collect::<Vec<_>>()
-    );
-
-    // Step 6: the pair hung past the capture timeout; the step did not wait for it.
+    // The robot went on; the laser rejoins once it has a profile to match again.
     let s6 = watch.step(6);
-    let r = &s6.report;
-    assert_eq!((r.vision.valid, r.vision.uncertainty), (0, 1.0), "{:?}", s6.vision_failure);
-    let why = s6.vision_failure.as_deref().unwrap();
+    assert!(s6.moved.is_some() && s6.accepted, "{summary}");
+    assert!(s6.laser_failure.as_deref().is_some_and(|w| w.contains("no previous")), "{summary}");
+    assert_eq!(watch.step(7).report.laser.valid, 1, "{summary}");
+
+    // Step 10: the pair hung past the capture timeout; the step did not wait for it and went
+    // on with the laser.
+    let s10 = watch.step(10);
+    let r = &s10.report;
+    assert_eq!((r.vision.valid, r.vision.uncertainty), (0, 1.0), "{summary}");
+    let why = s10.vision_failure.as_deref().unwrap();
     assert!(why.contains("sim:stereo") && why.contains("capture timeout"), "{why}");
     assert!(r.capture_ms >= 950.0 && r.capture_ms < 1500.0, "{}", r.capture_ms);
-    // The late pair is skipped: a later step matches a fresh one.
-    assert!(
-        (7..=8).any(|n| watch.step(n).report.vision.valid == 1),
-        "SIFT never came back: {:?}",
-        (7..=8).map(|n| watch.step(n).vision_failure.clone()).collect::<Vec<_>>()
-    );
+    assert!(r.laser.valid == 1 && s10.accepted, "{summary}");
+    let s11 = watch.step(11);
+    assert!(s11.moved.is_some() && s11.accepted, "{summary}");
+    assert!(s11.vision_failure.as_deref().is_some_and(|w| w.contains("no previous")), "{summary}");
+    // The late pair (seen from step 10's place) was skipped: step 12 matches a fresh one
+    // against step 11's and agrees with the laser.
+    let r = &watch.step(12).report;
+    assert_eq!(r.vision.valid, 1, "{summary}");
+    let (sift, icp) = (r.vision.motion().unwrap(), r.laser.motion().unwrap());
+    assert!((sift.z_mm - icp.z_mm).abs() < 5.0, "SIFT {sift:?} vs TrICP {icp:?}");
+    assert!(wrap_angle(sift.theta_rad - icp.theta_rad).abs() < 0.3f64.to_radians());
     assert!(outcome.faults >= 2, "{}", outcome.faults);
-    // Only the injected faults cost a sensor: every other step had both.
-    for s in &watch.steps {
-        if s.report.step >= 1 && !(3..=8).contains(&s.report.step) {
-            assert!(s.report.laser.valid == 1 && s.report.vision.valid == 1, "{s:?}");
-        }
-    }
+    watch.assert_motion_only_in_move();
 }
 
 /// When the wheel controller is unplugged during a move, the daemon reports the fault, tries
@@ -121,7 +127,7 @@ fn an_unplugged_wheel_controller_is_reconnected_with_backoff_and_the_base_stands
     config.daemon.reconnect_max_ms = 400;
     let watchdog = Duration::from_millis(config.sim.controller.watchdog_ms);
     let devices = devices::open_with_stable_port(&config).unwrap();
-    assert!(devices.wheel_name().contains("dsloc-sim-wheel"), "{}", devices.wheel_name());
+    assert!(devices.wheel_name().contains("dsloc-sim-"), "{}", devices.wheel_name());
     let sim = devices.sim.as_ref().unwrap();
     let (controller, truth) = (sim.controller.clone(), sim.truth.clone());
 
@@ -230,23 +236,20 @@ fn garbage_from_the_wheel_controller_is_survived_without_unintended_motion() {
             let mut sent = 0u64;
             while !done.load(Ordering::SeqCst) {
                 controller.send_raw(garbage[sent as usize % garbage.len()]);
-                if sent % 5 == 4 {
-                    controller.corrupt_next(ReplyFilter::Ok);
-                }
                 sent += 1;
                 thread::sleep(60 * MS);
             }
             sent
         }
     });
-    let mut watch = Watch::new(truth.clone()).on_status(|s| {
-        if s.state == DaemonState::Move {
-            match s.step {
-                1 => controller.corrupt_next(ReplyFilter::Accepted),
-                3 => controller.corrupt_next(ReplyFilter::Done),
-                _ => {}
-            }
-        }
+    // Corrupt replies, one at a time (a burst of them beyond the driver's retries would be
+    // a dead line, not noise): an AC (the driver asks SS and waits for the DN), a DN (the move
+    // fails after its timeout; the odometry is read back), heartbeats' OKs (resent).
+    let mut watch = Watch::new(truth.clone()).on_status(|s| match (s.state, s.step) {
+        (DaemonState::Move, 1) => controller.corrupt_next(ReplyFilter::Accepted),
+        (DaemonState::Move, 3) => controller.corrupt_next(ReplyFilter::Done),
+        (DaemonState::Capture, 2 | 5 | 6) => controller.corrupt_next(ReplyFilter::Ok),
+        _ => {}
     });
     let t = Instant::now();
     let outcome = run_on(&config, devices, &options(8, None), &mut watch);
@@ -265,6 +268,11 @@ fn garbage_from_the_wheel_controller_is_survived_without_unintended_motion() {
         "{trace}"
     );
     watch.assert_motion_only_in_move();
+    // The base was left standing: the controller idle, the truth still.
+    let end = truth.get();
+    thread::sleep(300 * MS);
+    assert_eq!(truth.get(), end, "the base moves after the run");
+    assert_eq!(controller.state(), Some(StateWord::Idle));
     // Every move's odometry is the true motion (to the slip): no move ran twice or unasked.
     for pair in watch.steps.windows(2) {
         let (a, b) = (&pair[0], &pair[1]);
@@ -302,7 +310,8 @@ fn a_crashed_pose_subscriber_does_not_stop_the_daemon() {
         }
     };
     let devices = devices::open(&config).unwrap();
-    let daemon = thread::spawn(move || run_on(&config, devices, &options(14, None), &mut NoObserver));
+    let daemon =
+        thread::spawn(move || run_on(&config, devices, &options(14, None), &mut NoObserver));
 
     let mut crasher = Dsloc::spawn(&["echo", "pose", "--prefix", &prefix, "--timeout", "60"]);
     let end = Instant::now() + Duration::from_secs(40);
@@ -316,13 +325,22 @@ fn a_crashed_pose_subscriber_does_not_stop_the_daemon() {
     crasher.drain();
     drain(&mut seqs);
     let at_kill = seqs.len();
+    // The daemon publishes on while the dead subscriber's port is still connected (until a
+    // new node cleans it up: iceoryx2 removes dead nodes when one is created).
+    let end = Instant::now() + Duration::from_secs(20);
+    while seqs.len() < at_kill + 3 {
+        assert!(Instant::now() < end, "no poses after the crash: {seqs:?}");
+        drain(&mut seqs);
+        thread::sleep(5 * MS);
+    }
     let last_of_crasher: u64 = crasher
         .stdout_lines()
         .last()
         .and_then(|l| l.split_whitespace().nth(1).map(|s| s.parse().unwrap()))
         .unwrap();
 
-    let mut late = Dsloc::spawn(&["echo", "pose", "--prefix", &prefix, "--count", "3", "--timeout", "40"]);
+    let mut late =
+        Dsloc::spawn(&["echo", "pose", "--prefix", &prefix, "--count", "3", "--timeout", "40"]);
     let end = Instant::now() + Duration::from_secs(45);
     let exit = loop {
         drain(&mut seqs);
@@ -345,9 +363,7 @@ fn a_crashed_pose_subscriber_does_not_stop_the_daemon() {
     assert_eq!(outcome.steps, 14);
     // Every pose reached the subscriber that stayed, before and after the crash.
     assert_eq!(seqs, (0..outcome.poses).collect::<Vec<_>>());
-    assert!(seqs.len() > at_kill + 3, "{} poses after the crash", seqs.len() - at_kill);
-    // The crashed subscriber's node is dead and can be cleaned.
-    assert!(Ipc::remove_stale(Some(&prefix)).unwrap() >= 1);
+    assert!(seqs.len() > at_kill + 5, "{} poses after the crash", seqs.len() - at_kill);
 }
 
 /// SIGTERM during a move: the move is stopped (the process does not wait for it to end), the
@@ -360,9 +376,10 @@ fn sigterm_during_a_move_stops_the_base_closes_the_recording_and_exits_0() {
     let dir = tempfile::tempdir().unwrap();
     let rec = dir.path().join("run.mcap");
     let mut status = StatusWatch::new(&prefix);
-    // At 0.4 × real time the second move (≈ 380 mm) takes ≈ 2.4 s.
+    // At 2.5 × real time the second move (≈ 380 mm) takes ≈ 2.4 s.
     let config = sim_toml();
-    let args = ["run", "--config", config.to_str().unwrap(), "--speedup", "0.4"];
+    let speedup = speedup_for(2.5);
+    let args = ["run", "--config", config.to_str().unwrap(), "--speedup", &speedup];
     let mut d = Dsloc::spawn(
         &[&args[..], &["--ipc-prefix", &prefix, "--record", rec.to_str().unwrap()]].concat(),
     );
@@ -411,8 +428,14 @@ fn sigterm_during_a_move_stops_the_base_closes_the_recording_and_exits_0() {
     assert!((last.z_mm - z).abs() <= 0.51 && (last.y_mm - y).abs() <= 0.51, "{last:?} vs {z} {y}");
     assert!((last.theta_rad.to_degrees() - th).abs() <= 0.051);
     // The moves that ended are in it; the interrupted one has no odometry.
-    let moves = events.iter().filter(|e| matches!(e, Recorded::Odometry { .. })).count();
-    assert_eq!(moves, steps.len() - 1);
+    let moves: Vec<_> = events
+        .iter()
+        .filter_map(|e| match e {
+            Recorded::Odometry { step, mv, odometry } => Some((*step, *mv, *odometry)),
+            _ => None,
+        })
+        .collect();
+    assert_eq!(moves.len(), steps.len() - 1, "{moves:?}\n{}", d.output());
 }
 
 /// SIGKILL mid-run, then a restart on the same prefix: the new daemon removes what the dead
@@ -436,8 +459,9 @@ fn after_sigkill_a_restart_cleans_the_stale_shared_memory_and_serves_again() {
     };
 
     let run = ["run", "--config", config, "--ipc-prefix", &prefix];
+    let (slow, fast) = (speedup_for(0.5), speedup_for(0.1));
     let mut first = Dsloc::spawn(
-        &[&run[..], &["--speedup", "2", "--record", rec1.to_str().unwrap()]].concat(),
+        &[&run[..], &["--speedup", &slow, "--record", rec1.to_str().unwrap()]].concat(),
     );
     let end = Instant::now() + Duration::from_secs(50);
     loop {
@@ -462,13 +486,15 @@ fn after_sigkill_a_restart_cleans_the_stale_shared_memory_and_serves_again() {
     assert_eq!(seqs, (0..printed.len() as u64).collect::<Vec<_>>(), "{}", first.output());
 
     let mut second = Dsloc::spawn(
-        &[&run[..], &["--speedup", "10", "--max-steps", "3", "--record", rec2.to_str().unwrap()]]
+        &[&run[..], &["--speedup", &fast, "--max-steps", "3", "--record", rec2.to_str().unwrap()]]
             .concat(),
     );
     let end = Instant::now() + Duration::from_secs(50);
     let mut after = Vec::new();
     let exit = loop {
         drain(&mut after);
+        // Received while the publisher lives: a dead publisher's unread samples are gone.
+        status.poll();
         if let Some(s) = second.wait_for(5 * MS) {
             break s;
         }

@@ -609,10 +609,23 @@ impl<'a> Daemon<'a> {
         if let Err(e) = self.options.notifier.stopping() {
             tracing::debug!("systemd notify: {e}");
         }
-        if let Err(e) = self.wheel.stop() {
-            tracing::error!("stopping the base: {e}");
+        // A stop lost on the line is sent again; the controller's watchdog stops the base in
+        // any case once the heartbeats end with this process.
+        let mut stopped = self.wheel.stop();
+        for _ in 0..2 {
+            match &stopped {
+                Err(e) if e.kind() != ErrorKind::Disconnected => stopped = self.wheel.stop(),
+                _ => break,
+            }
         }
-        self.enter(DaemonState::Stopped, "", observer);
+        let detail = match stopped {
+            Ok(()) => String::new(),
+            Err(e) => {
+                tracing::error!("stopping the base: {e}; the controller's watchdog stops it");
+                format!("stop not acknowledged: {e}")
+            }
+        };
+        self.enter(DaemonState::Stopped, &detail, observer);
     }
 }
 

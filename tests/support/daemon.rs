@@ -36,11 +36,20 @@ pub fn sim_config(tag: &str, time_scale: f64) -> Config {
     let mut c = Config::load(&sim_toml()).unwrap();
     c.daemon.ipc_prefix = prefix(tag);
     c.sim.base.time_scale = time_scale;
-    c.sim.base.seed = 17;
-    c.sim.laser.seed = 5;
-    c.sim.stereo.seed = 6;
+    // The seeds of config/dsloc.toml, fixed here so that a change there does not move the
+    // tests' route.
+    c.sim.base.seed = 1;
+    c.sim.laser.seed = 1;
+    c.sim.stereo.seed = 2;
     assert!(c.daemon.validate("daemon").is_empty(), "{:?}", c.daemon.validate("daemon"));
     c
+}
+
+/// The `--speedup` that makes `dsloc run --config config/sim.toml` move the base at
+/// `time_scale` × real time, whatever the file's own `sim.base.time_scale`.
+pub fn speedup_for(time_scale: f64) -> String {
+    let c = Config::load(&sim_toml()).unwrap();
+    format!("{}", c.sim.base.time_scale / time_scale)
 }
 
 /// Options for an in-process run of at most `max_steps`, without systemd.
@@ -151,6 +160,33 @@ impl<'a> Watch<'a> {
             .join(" ")
     }
 
+    /// One line per step: the move, each sensor (valid, U, failure) and the decision.
+    pub fn summary(&self) -> String {
+        let sensor = |r: &dsloc::ipc::SensorReport, why: &Option<String>| {
+            format!(
+                "{} U {:.2}{}",
+                if r.valid == 1 { "ok" } else { "--" },
+                r.uncertainty,
+                why.as_ref().map(|w| format!(" ({w})")).unwrap_or_default()
+            )
+        };
+        self.steps
+            .iter()
+            .map(|s| {
+                format!(
+                    "step {} after {:?}: laser {} | SIFT {} | {} | capture {:.0} ms",
+                    s.report.step,
+                    s.moved.map(|(m, _)| m),
+                    sensor(&s.report.laser, &s.laser_failure),
+                    sensor(&s.report.vision, &s.vision_failure),
+                    if s.accepted { "localized" } else { "NOT localized" },
+                    s.report.capture_ms
+                )
+            })
+            .collect::<Vec<_>>()
+            .join("\n")
+    }
+
     /// The true pose may change only while the loop is in state move: between entering any
     /// other state and entering the next, it stands still (to the bit).
     pub fn assert_motion_only_in_move(&self) {
@@ -222,7 +258,10 @@ pub struct Dsloc {
     readers: Vec<std::thread::JoinHandle<()>>,
 }
 
-fn collect(pipe: impl std::io::Read + Send + 'static, into: Arc<Mutex<Vec<Line>>>) -> std::thread::JoinHandle<()> {
+fn collect(
+    pipe: impl std::io::Read + Send + 'static,
+    into: Arc<Mutex<Vec<Line>>>,
+) -> std::thread::JoinHandle<()> {
     std::thread::spawn(move || {
         for line in BufReader::new(pipe).lines() {
             let Ok(text) = line else { return };

@@ -116,21 +116,44 @@ impl Plug {
     }
 }
 
-/// A fresh folder for the stable link, removed when the handle drops.
+/// A fresh folder for the stable link, removed when the handle drops. Folders that killed
+/// processes left behind (no handle dropped there) are removed first.
 fn link_dir() -> Result<PathBuf, WheelError> {
     static NEXT: AtomicU64 = AtomicU64::new(0);
     let base = std::env::temp_dir();
+    remove_dead_link_dirs(&base);
     loop {
         let n = NEXT.fetch_add(1, Ordering::Relaxed);
-        let dir = base.join(format!("dsloc-sim-wheel-{}-{n}", std::process::id()));
+        let dir = base.join(format!("dsloc-sim-{}-{n}", std::process::id()));
         match std::fs::create_dir(&dir) {
             Ok(()) => return Ok(dir),
             // Left by a dead process that had our pid: take the next name.
             Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => continue,
-            Err(source) => {
-                return Err(WheelError::Io { port: dir.display().to_string(), source })
-            }
+            Err(source) => return Err(WheelError::Io { port: dir.display().to_string(), source }),
         }
+    }
+}
+
+/// Remove `dsloc-sim-<pid>-<n>` folders of processes that no longer run (best effort: only
+/// the link is removed, and the folder when nothing else is in it).
+fn remove_dead_link_dirs(base: &Path) {
+    let Ok(entries) = std::fs::read_dir(base) else { return };
+    for entry in entries.flatten() {
+        let name = entry.file_name();
+        let Some(rest) = name.to_str().and_then(|n| n.strip_prefix("dsloc-sim-")) else {
+            continue;
+        };
+        let Some(pid) = rest.split_once('-').and_then(|(pid, _)| pid.parse::<u32>().ok()) else {
+            continue;
+        };
+        if pid == std::process::id() || Path::new(&format!("/proc/{pid}")).exists() {
+            continue;
+        }
+        let dir = entry.path();
+        for file in ["wheel", "wheel.new"] {
+            let _ = std::fs::remove_file(dir.join(file));
+        }
+        let _ = std::fs::remove_dir(&dir);
     }
 }
 
@@ -158,7 +181,8 @@ impl SimWheelController {
         let plug = Plug::new()?;
         let path = plug.path.clone();
         let dir = link_dir()?;
-        let link = dir.join("usb-dsloc_sim_wheel_controller-if00-port0");
+        // Short: the daemon's fault details (96 bytes on dsloc/status) start with the port.
+        let link = dir.join("wheel");
         if let Err(e) = point_link(&link, &path) {
             let _ = std::fs::remove_dir(&dir);
             return Err(e);
@@ -176,14 +200,7 @@ impl SimWheelController {
             }
         };
         let link_str = link.display().to_string();
-        Ok(SimControllerHandle {
-            path,
-            link: link_str,
-            dir,
-            truth,
-            shared,
-            thread: Some(thread),
-        })
+        Ok(SimControllerHandle { path, link: link_str, dir, truth, shared, thread: Some(thread) })
     }
 }
 
@@ -222,7 +239,7 @@ impl SimControllerHandle {
         &self.truth
     }
 
-    /// The firmware's state as of its last loop (`None` before the first, or after unplug).
+    /// The firmware's state as of its last loop (`None` before the first, or while unplugged).
     pub fn state(&self) -> Option<StateWord> {
         lock(&self.shared).state
     }
@@ -257,8 +274,9 @@ impl SimControllerHandle {
     /// progress continues until the watchdog ends it (its `ER` is lost), and its odometry is
     /// still counted.
     pub fn unplug(&self) {
-        let _ = std::fs::remove_file(&self.link);
         let mut s = lock(&self.shared);
+        // Under the lock, like replug's, so that the link always matches `pty`.
+        let _ = std::fs::remove_file(&self.link);
         s.unplug = true;
         s.replug = None;
         s.pty = None;
@@ -311,18 +329,28 @@ mod tests {
 
     fn spawn(time_scale: f64, watchdog_ms: u64) -> SimControllerHandle {
         let params = BaseSimParams { time_scale, seed: 5, ..Default::default() };
-        SimWheelController::spawn(params, GroundTruth::default(), SimControllerOptions { watchdog_ms })
-            .unwrap()
+        SimWheelController::spawn(
+            params,
+            GroundTruth::default(),
+            SimControllerOptions { watchdog_ms },
+        )
+        .unwrap()
     }
 
     fn open(port: &str) -> Result<SerialWheelController, WheelError> {
-        let cfg = SerialConfig { port: port.into(), heartbeat_interval_ms: 50, ..Default::default() };
+        let cfg =
+            SerialConfig { port: port.into(), heartbeat_interval_ms: 50, ..Default::default() };
         SerialWheelController::open(&cfg)
     }
 
     #[test]
     fn the_link_names_the_pty_and_the_driver_opens_it() {
+        // What a killed process left (pids beyond Linux's maximum, 2^22, never run).
+        let dead = std::env::temp_dir().join("dsloc-sim-4999999-0");
+        std::fs::create_dir_all(&dead).unwrap();
+        let _ = std::os::unix::fs::symlink("/dev/pts/4242", dead.join("wheel"));
         let sim = spawn(0.01, 500);
+        assert!(!dead.exists(), "{} left behind", dead.display());
         let target = std::fs::read_link(sim.link()).unwrap();
         assert_eq!(target.to_str(), Some(sim.path()));
         assert_eq!(sim.pty().as_deref(), Some(sim.path()));

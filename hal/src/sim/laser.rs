@@ -250,8 +250,9 @@ pub enum CameraFault {
     /// The capture waits `after`, then fails with [`CameraError::Timeout`]: no frame, and the
     /// sequence number does not advance, as when a V4L2 device delivers no buffer in time.
     Timeout { after: Duration },
-    /// The capture hangs this long, then delivers its frame as usual (rendered when the hang
-    /// ends): a camera that is late rather than dead.
+    /// The capture hangs this long, then delivers the frame it exposed when it began (pose and
+    /// stamp of that moment): a frame stuck in the driver, late rather than lost. A consumer
+    /// that takes it for a later request sees the world from where the robot was.
     Hang(Duration),
 }
 
@@ -367,9 +368,9 @@ impl LaserLineCamera for SimLaserCamera {
     }
 
     fn capture(&mut self) -> Result<LaserFrame, CameraError> {
-        self.faults.before_capture(self.name())?;
         let pose = self.truth.get();
         let meta = FrameMeta { seq: self.seq, stamp: crate::clock::now() };
+        self.faults.before_capture(self.name())?;
         let (laser_on, laser_off) =
             render_laser(&self.world, &self.calib, &self.params, &pose, self.seq);
         self.seq += 1;
@@ -431,10 +432,12 @@ mod fault_tests {
         let mut cam = camera();
         let faults = cam.faults();
         faults.fail_next(1, CameraFault::Hang(Duration::from_millis(60)));
-        let t = Instant::now();
+        let (t, began) = (Instant::now(), crate::clock::now());
         let f = cam.capture().unwrap();
         assert!(t.elapsed() >= Duration::from_millis(60));
-        assert!(f.meta.stamp.0 > 0 && f.meta.seq == 0);
+        // Exposed when the capture began: stamped then, not when it was delivered.
+        assert_eq!(f.meta.seq, 0);
+        assert!(f.meta.stamp.0 - began.0 < 40_000_000, "{:?} {began:?}", f.meta.stamp);
         faults.fail_next(5, CameraFault::Timeout { after: Duration::from_secs(10) });
         faults.clear();
         let t = Instant::now();

@@ -2,12 +2,12 @@
 //! [`StereoCalibration`] (the simulator delivers rectified images, so the calibration must
 //! say so), shaded mildly by incidence and distance, with sensor noise.
 
+pub use super::laser::{CameraFault, SimCameraFaults};
 use super::raycast::Hit;
 use super::render::{noise_key, par_each, quantize_row, surface_value, world_from_camera, View};
 use super::texture::TextureCache;
 use super::truth::GroundTruth;
 use super::world::World;
-pub use super::laser::{CameraFault, SimCameraFaults};
 use crate::camera::StereoCamera;
 use crate::error::CameraError;
 use crate::frame::{FrameMeta, StereoFrame};
@@ -186,10 +186,10 @@ impl StereoCamera for SimStereoCamera {
     }
 
     fn capture(&mut self) -> Result<StereoFrame, CameraError> {
-        self.faults.before_capture(self.name())?;
         let pose = self.truth.get();
         // Both exposures happen at the same instant in the simulator.
         let stamp = crate::clock::now();
+        self.faults.before_capture(self.name())?;
         let (left, right) = render_stereo(&self.world, &self.calib, &self.params, &pose, self.seq)
             .map_err(|reason| CameraError::Unsupported { device: "sim:stereo".into(), reason })?;
         let meta = FrameMeta { seq: self.seq, stamp };
