@@ -250,3 +250,18 @@ fn a_missing_port_is_not_found_by_name() {
     assert!(e.to_string().contains("/dev/ttyDOESNOTEXIST"));
     assert!(t.elapsed() < Duration::from_millis(500));
 }
+
+#[test]
+fn a_lost_dn_is_found_out_within_seconds_not_at_the_move_timeout() {
+    let (sim, mut wheel) = sim(0.02);
+    sim.drop_next(ReplyFilter::Done);
+    let t = Instant::now();
+    let e = wheel.execute(Move::Translate { mm: 300.0 }, Duration::from_secs(30)).unwrap_err();
+    assert_eq!(e.kind(), ErrorKind::BadData, "{e}");
+    assert!(e.to_string().contains("DN was lost"), "{e}");
+    // The status is asked about once a second (every fifth heartbeat).
+    assert!(t.elapsed() < Duration::from_secs(3), "{:?}", t.elapsed());
+    // The controller stands and takes the next move.
+    let odo = wheel.execute(Move::Translate { mm: 300.0 }, SEC).unwrap();
+    assert!((odo.dz_mm - 300.0).abs() < 5.0, "{odo:?}");
+}

@@ -164,6 +164,7 @@ impl SerialWheelController {
         let seq = self.link.active_move.ok_or_else(|| not_connected(&self.cfg.port))?;
         let interval = Duration::from_millis(self.cfg.heartbeat_interval_ms.max(1));
         let mut next_hb = Instant::now() + interval;
+        let mut beats = 0u64;
         loop {
             while let Some(body) = self.link.move_inbox.pop_front() {
                 if let Some(result) = self.finish(body, cmd) {
@@ -179,14 +180,55 @@ impl SerialWheelController {
                 return Err(self.link.no_reply("DN", timeout));
             }
             if now >= next_hb {
-                // Heartbeats are sent blind; their OKs are late replies, skipped quietly.
-                self.link.send(Command::Heartbeat)?;
+                beats += 1;
+                if beats % STATUS_EVERY_BEATS == 0 {
+                    // Every second ask instead whether the controller still moves: a DN lost on
+                    // the line must not cost the whole move timeout.
+                    if let Some(e) = self.check_dn_lost(seq)? {
+                        return Err(e);
+                    }
+                } else {
+                    // Heartbeats are sent blind; their OKs are late replies, skipped quietly.
+                    self.link.send(Command::Heartbeat)?;
+                }
                 next_hb = now + interval;
             }
             if let Some(body) = self.link.await_reply(seq, next_hb.min(deadline))? {
                 self.link.move_inbox.push_back(body);
             }
         }
+    }
+}
+
+/// A running move's status is asked every this many heartbeat intervals (about a second).
+const STATUS_EVERY_BEATS: u64 = 5;
+
+impl SerialWheelController {
+    /// `Some(error)` when the controller stands and the DN of move `seq` never came (lost on
+    /// the line): the move is over, its odometry must come from the controller's total.
+    fn check_dn_lost(&mut self, seq: u32) -> Result<Option<WheelError>, WheelError> {
+        // `request` forgets the bad lines before it; a corrupt DN may be among them.
+        let bad_before = self.link.last_bad.take();
+        let state = self.request(Command::Status)?;
+        self.link.last_bad = self.link.last_bad.take().or(bad_before);
+        let standing = !matches!(state, ReplyBody::Status { state: StateWord::Moving, .. });
+        if !standing || !self.link.move_inbox.is_empty() {
+            return Ok(None);
+        }
+        // The controller sends DN before it answers a later command; give a late one a chance.
+        let grace = Instant::now() + Duration::from_millis(self.cfg.reply_timeout_ms);
+        if let Some(body) = self.link.await_reply(seq, grace)? {
+            self.link.move_inbox.push_back(body);
+            return Ok(None);
+        }
+        let last_bad = self.link.last_bad.take().map(|e| format!("; last bad line: {e}"));
+        Ok(Some(WheelError::Protocol {
+            port: self.cfg.port.clone(),
+            reason: format!(
+                "the move's DN was lost: the controller stands without having sent it{}",
+                last_bad.unwrap_or_default()
+            ),
+        }))
     }
 }
 
