@@ -81,17 +81,9 @@ fn record(rec: &mut Recorder, event: &Recorded) -> Result<(), RecordError> {
     }
 }
 
-/// Every event of `path`, and the error that ended them, if any.
+/// Every event of `path`, and the error that ended the reading, if one did.
 fn read(path: &Path) -> (Vec<Recorded>, Option<RecordError>) {
-    let recording = Recording::open(path).unwrap();
-    let mut events = Vec::new();
-    for item in recording.events() {
-        match item {
-            Ok(e) => events.push(e),
-            Err(e) => return (events, Some(e)),
-        }
-    }
-    (events, None)
+    Recording::open(path).unwrap().read_all()
 }
 
 #[test]

@@ -6,6 +6,6 @@ mod fuse;
 mod gate;
 pub mod params;
 
-pub use gate::{gate, Gated};
 pub use fuse::{fuse, Decision, Evidence, FusedEstimate, FusionError, Source};
+pub use gate::{gate, Gated};
 pub use params::{ErrorModel, FusionMode, FusionParams, OdometrySource, SensorModel};

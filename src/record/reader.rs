@@ -89,6 +89,19 @@ impl Recording {
             pending: None,
         }
     }
+
+    /// Every event, and the error that ended the reading, if one did (a file whose writer was
+    /// killed ends with [`RecordError::Truncated`] after its last complete chunk).
+    pub fn read_all(&self) -> (Vec<Recorded>, Option<RecordError>) {
+        let mut events = Vec::new();
+        for item in self.events() {
+            match item {
+                Ok(e) => events.push(e),
+                Err(e) => return (events, Some(e)),
+            }
+        }
+        (events, None)
+    }
 }
 
 fn not_dsloc(path: &Path, reason: &str) -> RecordError {

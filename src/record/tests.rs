@@ -79,16 +79,9 @@ fn step_events(step: u64) -> Vec<Recorded> {
     ]
 }
 
+/// Every event of `path`, and the error that ended the reading, if one did.
 fn read_all(path: &Path) -> (Vec<Recorded>, Option<RecordError>) {
-    let recording = Recording::open(path).unwrap();
-    let mut events = Vec::new();
-    for item in recording.events() {
-        match item {
-            Ok(e) => events.push(e),
-            Err(e) => return (events, Some(e)),
-        }
-    }
-    (events, None)
+    Recording::open(path).unwrap().read_all()
 }
 
 #[test]

@@ -423,17 +423,9 @@ impl StatusWatch {
     }
 }
 
-/// Every event of a recording, and the error that ended the reading, if one did.
+/// Every event of `path`, and the error that ended the reading, if one did.
 pub fn read_recording(path: &Path) -> (Vec<Recorded>, Option<RecordError>) {
-    let recording = Recording::open(path).unwrap();
-    let mut events = Vec::new();
-    for e in recording.events() {
-        match e {
-            Ok(e) => events.push(e),
-            Err(e) => return (events, Some(e)),
-        }
-    }
-    (events, None)
+    Recording::open(path).unwrap().read_all()
 }
 
 /// The `/dsloc/step` reports of a recording, as JSON.
