@@ -6,7 +6,8 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use dsloc::config::Config;
-use dsloc::daemon::{self, Observer, RunOptions, StepEvent};
+use dsloc::daemon::{self, Observer, RunOptions, StepEvent, Waypoint};
+use dsloc::ipc::{DaemonState, GoalRequest, Ipc, StatusReport, TopicPublisher};
 use dsloc::notify::Notifier;
 use std::path::Path;
 use std::sync::atomic::AtomicBool;
@@ -24,7 +25,20 @@ fn rss_mib() -> f64 {
     kib / 1024.0
 }
 
+/// The lab route as goals, for an operator who sends the robot on again after it stood.
+fn send_route(goals: &TopicPublisher<GoalRequest>, route: &[Waypoint], sequence: &mut u64) {
+    for w in route {
+        let (pose, use_yaw) = w.goal();
+        *sequence += 1;
+        goals.publish(GoalRequest::go_to(*sequence, &pose, use_yaw)).unwrap();
+    }
+}
+
 struct Soak {
+    goals: TopicPublisher<GoalRequest>,
+    route: Vec<Waypoint>,
+    sequence: u64,
+    resent: u64,
     capture_to_publish_ms: Vec<f64>,
     capture_ms: Vec<f64>,
     localize_ms: Vec<f64>,
@@ -34,6 +48,17 @@ struct Soak {
 }
 
 impl Observer for Soak {
+    fn status(&mut self, s: &StatusReport) {
+        // Standing without goals (the localization was lost and the goals given up): send the
+        // route again, as an operator would.
+        let lost = s.daemon_state() == Some(DaemonState::Fault)
+            && s.detail().starts_with("localization lost");
+        if lost || s.daemon_state() == Some(DaemonState::Idle) {
+            self.resent += 1;
+            send_route(&self.goals, &self.route, &mut self.sequence);
+        }
+    }
+
     fn step(&mut self, ev: &StepEvent<'_>) {
         let r = ev.report;
         if r.step > 0 {
@@ -71,6 +96,8 @@ fn main() {
     let mut config = Config::load(&path).unwrap();
     config.daemon.ipc_prefix = format!("dsloc_soak_{}_", std::process::id());
     config.daemon.route.repeat = true;
+    config.daemon.exit_when_done = false;
+    let ipc = Ipc::open(Some(&config.daemon.ipc_prefix)).unwrap();
     config.sim.base.time_scale = 0.02;
     let options = RunOptions {
         record: None,
@@ -79,6 +106,10 @@ fn main() {
         notifier: Arc::new(Notifier::disabled()),
     };
     let mut soak = Soak {
+        goals: ipc.publisher().unwrap(),
+        route: config.daemon.route.waypoints.clone(),
+        sequence: 0,
+        resent: 0,
         capture_to_publish_ms: Vec::new(),
         capture_ms: Vec::new(),
         localize_ms: Vec::new(),
@@ -89,10 +120,11 @@ fn main() {
     let outcome = daemon::run(&config, &options, &mut soak).unwrap();
     let c = &soak.capture_to_publish_ms;
     println!(
-        "daemon soak: {} steps in {:.0} s, {} not localized",
+        "daemon soak: {} steps in {:.0} s, {} not localized, the route sent again {} times",
         outcome.steps,
         soak.started.elapsed().as_secs_f64(),
-        soak.not_localized
+        soak.not_localized,
+        soak.resent
     );
     println!(
         "capture-to-publish ms: median {:.1}, p90 {:.1}, p99 {:.1}, max {:.1} (capture median {:.1}, localize median {:.1})",

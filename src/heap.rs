@@ -6,7 +6,7 @@
 //! freed memory in the process removes that cost, at the price of holding the peak heap (about
 //! the pyramids of two images) for the daemon's life, which is what a real-time loop wants.
 
-/// Keep freed memory mapped: no `mmap` for large blocks and no trimming of the heap.
+/// Keep freed memory mapped: no `mmap` for large blocks, no trimming of the heap, two arenas.
 /// Returns whether glibc took the settings (false on other C libraries).
 pub fn keep_freed_memory() -> bool {
     #[cfg(all(target_os = "linux", target_env = "gnu"))]
@@ -15,6 +15,10 @@ pub fn keep_freed_memory() -> bool {
             (libc::M_MMAP_THRESHOLD, 1 << 30), // blocks up to 1 GiB come from the heap
             (libc::M_TRIM_THRESHOLD, i32::MAX), // never give the top of the heap back
             (libc::M_TOP_PAD, 64 << 20),       // grow the heap in 64 MiB steps
+            // Few arenas: every thread that ever ran SIFT would otherwise keep an arena holding
+            // its peak (never trimmed, per the above), and the resident memory would grow with
+            // the threads the loop has used.
+            (libc::M_ARENA_MAX, 2),
         ];
         settings.iter().all(|&(param, value)| {
             // SAFETY: mallopt only changes glibc's allocator parameters; it is thread-safe

@@ -244,6 +244,27 @@ impl Localizer {
         self.view = view;
     }
 
+    /// Start over from where dead reckoning puts the base: the previous views are dropped,
+    /// the next step's views become the models, and the odometry since the last accepted step
+    /// is added to the pose, with the odometry's error model (`[fusion.odometry.model]`) added
+    /// to its covariance. For an operator's new goal after a lost localization.
+    pub fn reanchor(&mut self) {
+        let m = &self.fusion_params.odometry.model;
+        let step = Matrix3::from_diagonal(&nalgebra::Vector3::new(
+            m.tz_mm.sigma.powi(2),
+            m.ty_mm.sigma.powi(2),
+            m.theta_deg.sigma.to_radians().powi(2),
+        ));
+        let moved = self.since_accepted;
+        self.covariance = propagate(&self.pose, &moved, &self.covariance, &step);
+        self.pose = self.pose.compose(&moved);
+        self.trajectory.push(self.pose);
+        self.since_accepted = Pose2::default();
+        self.model = None;
+        self.view = None;
+        self.started = false;
+    }
+
     /// The pose in the map frame (mm, rad) and its covariance (mm², rad²).
     pub fn pose(&self) -> (Pose2, Matrix3<f64>) {
         (self.pose, self.covariance)

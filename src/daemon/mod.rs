@@ -14,7 +14,9 @@ pub use capture::CaptureStartError;
 pub use localizer::{step_evidence, Frames, Localized, Localizer, StepEvidence};
 pub use mission::{Goal, Mission, Next};
 pub use params::{parse_move, DaemonParams, RouteParams, Waypoint};
-pub use replay::{count_steps, replay, ReplayError, ReplaySummary, ReplayedStep, STEP_TOPIC};
+pub use replay::{
+    count_steps, replay, ReplayError, ReplaySummary, ReplayedStep, REANCHOR_TOPIC, STEP_TOPIC,
+};
 pub use run::{
     prepare, run, run_on, DaemonError, NoObserver, Observer, Outcome, RunOptions, StepEvent,
 };

@@ -23,7 +23,8 @@ pub struct DaemonParams {
     /// Captures retried after a camera error, per step and camera.
     pub capture_retries: u32,
     /// Re-localizations from the same place after a failed or refused one, before the
-    /// daemon gives up the goal and stands (state fault) until a new goal or a restart.
+    /// daemon gives up the goals and stands (state fault) until a new goal (it re-anchors on
+    /// dead reckoning) or a restart.
     pub localization_retries: u32,
     /// First and longest wait between reconnection attempts to the wheel controller, ms.
     pub reconnect_initial_ms: u64,

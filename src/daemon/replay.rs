@@ -10,6 +10,8 @@ use dsloc_hal::{LaserFrame, Pose2, StereoFrame};
 
 /// The topic each step's report is recorded on (the daemon writes it after the frames).
 pub const STEP_TOPIC: &str = "/dsloc/step";
+/// Marks where the daemon re-anchored on dead reckoning (a new goal after a lost localization).
+pub const REANCHOR_TOPIC: &str = "/dsloc/reanchor";
 
 /// One replayed step.
 #[derive(Debug)]
@@ -129,6 +131,12 @@ pub fn replay(
                 if let Some((step, pose, localized)) = pending.take() {
                     summary.finish(step, pose, Some(recorded), &localized, &mut each);
                 }
+            }
+            Recorded::Json { topic, .. } if topic == REANCHOR_TOPIC => {
+                if let Some((step, pose, localized)) = pending.take() {
+                    summary.finish(step, pose, None, &localized, &mut each);
+                }
+                localizer.reanchor();
             }
             Recorded::Json { .. } => {}
         }

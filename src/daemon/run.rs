@@ -373,6 +373,19 @@ impl<'a> Daemon<'a> {
                     if !self.wait_for_goal(observer) {
                         return Ok(true);
                     }
+                    // The operator's new goal: go on from the dead-reckoned pose, re-anchored
+                    // on the views taken next (the covariance grows by the odometry's model).
+                    tracing::warn!(
+                        "new goal after a lost localization: re-anchoring on dead reckoning"
+                    );
+                    self.localizer.reanchor();
+                    if let Some(rec) = &mut self.recorder {
+                        rec.json(
+                            super::replay::REANCHOR_TOPIC,
+                            clock::now(),
+                            &serde_json::json!({}),
+                        )?;
+                    }
                     failures = 0;
                 } else {
                     self.enter(DaemonState::Fault, &format!("re-localizing: {why}"), observer);
