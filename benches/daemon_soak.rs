@@ -91,7 +91,10 @@ fn main() {
     // `cargo bench` passes --bench; nothing to parse.
     let steps: u64 =
         std::env::var("DSLOC_SOAK_STEPS").ok().and_then(|s| s.parse().ok()).unwrap_or(1000);
-    dsloc::heap::keep_freed_memory();
+    // DSLOC_SOAK_DEFAULT_HEAP=1: glibc's defaults (freed memory returned), for comparison.
+    if std::env::var_os("DSLOC_SOAK_DEFAULT_HEAP").is_none() {
+        dsloc::heap::keep_freed_memory();
+    }
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("config/sim.toml");
     let mut config = Config::load(&path).unwrap();
     config.daemon.ipc_prefix = format!("dsloc_soak_{}_", std::process::id());
@@ -134,6 +137,11 @@ fn main() {
         quantile(c, 1.0),
         quantile(&soak.capture_ms, 0.5),
         quantile(&soak.localize_ms, 0.5)
+    );
+    println!(
+        "maps at the end: {} laser cells, {} SIFT features",
+        outcome.localizer.laser_map().len(),
+        outcome.localizer.feature_map().len()
     );
     let first_half: Vec<f64> =
         soak.rss.iter().filter(|(s, _)| *s >= 50 && *s < steps / 2).map(|r| r.1).collect();

@@ -530,3 +530,77 @@ fn after_sigkill_a_restart_cleans_the_stale_shared_memory_and_serves_again() {
     assert!(error.is_none(), "{error:?}");
     assert_eq!(recorded_steps(&events).len(), 3);
 }
+
+/// Both cameras fail on every attempt for longer than the re-localizations allow: the robot
+/// stands (no motion from the first failure on), gives its goals up and says so; an operator's
+/// new goal then re-anchors the pose on dead reckoning (its covariance grows) and the robot
+/// goes on, localizing again.
+#[test]
+fn a_lost_localization_stands_until_a_new_goal_which_re_anchors() {
+    let _one = one_at_a_time();
+    init_logs();
+    let mut config = sim_config("lost", 0.1);
+    config.daemon.exit_when_done = false;
+    config.daemon.capture_timeout_s = 1.0;
+    let attempts = (config.daemon.capture_retries as usize + 1)
+        * (config.daemon.localization_retries as usize + 1);
+    let devices = devices::open(&config).unwrap();
+    let sim = devices.sim.as_ref().unwrap();
+    let (laser, stereo) = (sim.laser_faults.clone(), sim.stereo_faults.clone());
+    let ipc = dsloc::ipc::Ipc::open(Some(&config.daemon.ipc_prefix)).unwrap();
+    let goals = ipc.publisher::<dsloc::ipc::GoalRequest>().unwrap();
+    let fault = CameraFault::Timeout { after: 5 * MS };
+    let sent = std::cell::Cell::new(false);
+    let opts = options(12, None);
+    let shutdown = opts.shutdown.clone();
+    let mut watch = Watch::new(sim.truth.clone())
+        .on_step(|s| {
+            if s.report.step == 2 {
+                laser.fail_next(attempts, fault);
+                stereo.fail_next(attempts, fault);
+            }
+        })
+        .on_status(|s| {
+            // The new goal reached, the daemon would wait for the next one: end the run.
+            if s.state == DaemonState::Idle {
+                shutdown.store(true, Ordering::SeqCst);
+            }
+            if s.state == DaemonState::Fault
+                && s.detail.starts_with("localization lost")
+                && !sent.get()
+            {
+                sent.set(true);
+                let goal = dsloc_hal::Pose2::new(1200.0, 600.0, 0.0);
+                goals.publish(dsloc::ipc::GoalRequest::go_to(1, &goal, false)).unwrap();
+            }
+        });
+    let outcome = run_on(&config, devices, &opts, &mut watch)
+        .unwrap_or_else(|e| panic!("{e}\n{}", watch.trace()));
+    let summary = watch.summary();
+    assert!(sent.get(), "never lost: {summary}");
+    assert!(outcome.steps >= 10, "{summary}");
+    // Steps 3 to 6 failed (both sensors without frames), then the goals were given up.
+    for n in 3..=6 {
+        let s = watch.step(n);
+        assert!(
+            !s.accepted && s.report.laser.valid == 0 && s.report.vision.valid == 0,
+            "{summary}"
+        );
+    }
+    // The base stood from the first failure until the new goal's first move.
+    let (t3, t7) = (watch.step(3).truth, watch.step(7).truth);
+    let still = t3.between(&t7);
+    assert!(still.z_mm.hypot(still.y_mm) < 1.0 && still.theta_rad.abs() < 1e-3, "{still:?}");
+    // Step 7 re-anchors (the views become the models), then the robot moves and localizes.
+    assert!(watch.step(7).accepted && watch.step(7).moved.is_none(), "{summary}");
+    let later: Vec<&SeenStep> = watch.steps.iter().filter(|s| s.report.step >= 8).collect();
+    assert!(later.iter().all(|s| s.accepted && s.moved.is_some()), "{summary}");
+    assert!(
+        later.iter().any(|s| s.report.laser.valid == 1 && s.report.vision.valid == 1),
+        "{summary}"
+    );
+    let (_, cov) = outcome.localizer.pose();
+    let odometry_sigma = config.fusion.odometry.model.tz_mm.sigma;
+    assert!(cov[(0, 0)] + cov[(1, 1)] > odometry_sigma.powi(2), "covariance {cov}");
+    watch.assert_motion_only_in_move();
+}
