@@ -181,7 +181,7 @@ impl SerialWheelController {
             }
             if now >= next_hb {
                 beats += 1;
-                if beats % STATUS_EVERY_BEATS == 0 {
+                if beats.is_multiple_of(STATUS_EVERY_BEATS) {
                     // Every second ask instead whether the controller still moves: a DN lost on
                     // the line must not cost the whole move timeout.
                     if let Some(e) = self.check_dn_lost(seq)? {
