@@ -212,8 +212,6 @@ fn garbage_from_the_wheel_controller_is_survived_without_unintended_motion() {
     let _one = one_at_a_time();
     init_logs();
     let mut config = sim_config("garbage", 0.1);
-    // A DN lost to a corrupt checksum costs the move timeout (the driver never resends a move).
-    config.daemon.move_timeout_s = 3.0;
     let devices = devices::open(&config).unwrap();
     let sim = devices.sim.as_ref().unwrap();
     let (controller, truth) = (sim.controller.clone(), sim.truth.clone());
@@ -262,9 +260,13 @@ fn garbage_from_the_wheel_controller_is_survived_without_unintended_motion() {
     assert!(watch.steps.iter().all(|s| s.accepted), "{trace}");
     let bad = wheel.with(|w| w.bad_lines()).unwrap();
     assert!(sent >= 10 && bad >= sent / 2, "{bad} bad lines of {sent} sent");
-    // The lost DN failed its move, the base was stopped, the odometry read back.
+    // The lost DN failed its move within a second (the driver asks SS), the base was stopped,
+    // the odometry read back.
     assert!(
-        watch.statuses.iter().any(|s| s.state == DaemonState::Fault && s.detail.contains("no DN")),
+        watch
+            .statuses
+            .iter()
+            .any(|s| s.state == DaemonState::Fault && s.detail.contains("DN was lost")),
         "{trace}"
     );
     watch.assert_motion_only_in_move();
