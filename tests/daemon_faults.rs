@@ -211,7 +211,7 @@ fn an_unplugged_wheel_controller_is_reconnected_with_backoff_and_the_base_stands
 fn garbage_from_the_wheel_controller_is_survived_without_unintended_motion() {
     let _one = one_at_a_time();
     init_logs();
-    let mut config = sim_config("garbage", 0.1);
+    let config = sim_config("garbage", 0.1);
     let devices = devices::open(&config).unwrap();
     let sim = devices.sim.as_ref().unwrap();
     let (controller, truth) = (sim.controller.clone(), sim.truth.clone());

@@ -19,8 +19,8 @@ fn the_daemon_notifies_ready_status_watchdog_and_stopping() {
         .args(["run", "--config", config.to_str().unwrap(), "--max-steps", "3", "--speedup", "5"])
         .args(["--ipc-prefix", &format!("dsloc_notify_{}_", std::process::id())])
         .env("NOTIFY_SOCKET", &socket_path)
-        // 1 s: the keeper thread pings every 0.5 s.
-        .env("WATCHDOG_USEC", "1000000")
+        // 0.2 s: the keeper thread pings every 0.1 s, several times over three steps.
+        .env("WATCHDOG_USEC", "200000")
         .env_remove("WATCHDOG_PID")
         .stdout(std::process::Stdio::null())
         .spawn()
@@ -53,7 +53,7 @@ fn the_daemon_notifies_ready_status_watchdog_and_stopping() {
         );
     }
     assert!(statuses.iter().all(|s| s.contains(" m yaw ") && !s.contains('\n')), "{statuses:?}");
-    // Three steps take well over a second: the watchdog was fed meanwhile.
+    // Three steps take some 0.5 s: the watchdog was fed meanwhile.
     assert!(messages.iter().filter(|m| *m == "WATCHDOG=1").count() >= 2, "{messages:?}");
     let last_status = statuses.last().unwrap();
     assert!(last_status.starts_with("STATUS=stopped"), "{last_status}");
