@@ -136,15 +136,13 @@ impl Localizer {
         laser_time: Duration,
     ) -> Localized {
         let t0 = Instant::now();
-        let evidence = if self.started {
-            step_evidence(&laser, &vision, guess, &self.fusion_params)
+        let (evidence, fused) = if self.started {
+            let evidence = step_evidence(&laser, &vision, guess, &self.fusion_params);
+            let fused = fuse(&evidence.evidence, &self.fusion_params);
+            (evidence, fused)
         } else {
-            StepEvidence::default()
-        };
-        let fused = if self.started {
-            fuse(&evidence.evidence, &self.fusion_params)
-        } else {
-            Err(FusionError::NoEvidence)
+            // The first view (or the first after a re-anchoring): nothing to fuse yet.
+            (StepEvidence::default(), Err(FusionError::NoEvidence))
         };
         let fusion_time = t0.elapsed();
         let accepted = if self.started {

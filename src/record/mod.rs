@@ -106,6 +106,76 @@ pub const RESERVED_TOPICS: [&str; 11] = [
     LASER_POINTS_TOPIC,
 ];
 
+/// The channels every recording has, registered (and flushed) when it is created, in the
+/// order of [`Fixed::ALL`]; the index is the discriminant. The writer and the reader share it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Fixed {
+    LaserFrame,
+    LaserImage,
+    LaserImageOff,
+    StereoFrame,
+    StereoLeft,
+    StereoRight,
+    Odometry,
+    PoseExact,
+    Pose,
+    Tf,
+    LaserPoints,
+}
+
+impl Fixed {
+    pub(crate) const ALL: [Fixed; 11] = [
+        Fixed::LaserFrame,
+        Fixed::LaserImage,
+        Fixed::LaserImageOff,
+        Fixed::StereoFrame,
+        Fixed::StereoLeft,
+        Fixed::StereoRight,
+        Fixed::Odometry,
+        Fixed::PoseExact,
+        Fixed::Pose,
+        Fixed::Tf,
+        Fixed::LaserPoints,
+    ];
+
+    pub(crate) fn topic(self) -> &'static str {
+        match self {
+            Fixed::LaserFrame => LASER_FRAME_TOPIC,
+            Fixed::LaserImage => LASER_IMAGE_TOPIC,
+            Fixed::LaserImageOff => LASER_IMAGE_OFF_TOPIC,
+            Fixed::StereoFrame => STEREO_FRAME_TOPIC,
+            Fixed::StereoLeft => STEREO_LEFT_TOPIC,
+            Fixed::StereoRight => STEREO_RIGHT_TOPIC,
+            Fixed::Odometry => ODOMETRY_TOPIC,
+            Fixed::PoseExact => POSE_EXACT_TOPIC,
+            Fixed::Pose => POSE_TOPIC,
+            Fixed::Tf => TF_TOPIC,
+            Fixed::LaserPoints => LASER_POINTS_TOPIC,
+        }
+    }
+
+    /// The schema the channel is written with.
+    pub(crate) fn schema(self) -> &'static str {
+        match self {
+            Fixed::LaserFrame => LASER_FRAME_SCHEMA,
+            Fixed::StereoFrame => STEREO_FRAME_SCHEMA,
+            Fixed::Odometry => ODOMETRY_SCHEMA,
+            Fixed::PoseExact => POSE_SCHEMA,
+            Fixed::LaserImage | Fixed::LaserImageOff | Fixed::StereoLeft | Fixed::StereoRight => {
+                "foxglove.RawImage"
+            }
+            Fixed::Pose => "foxglove.PoseInFrame",
+            Fixed::Tf => "foxglove.FrameTransform",
+            Fixed::LaserPoints => "foxglove.PointCloud",
+        }
+    }
+
+    /// For viewing in Foxglove only: the reader skips it (`/pose/exact` has the exact pose).
+    pub(crate) fn view_only(self) -> bool {
+        matches!(self, Fixed::Pose | Fixed::Tf | Fixed::LaserPoints)
+    }
+}
+
 /// How chunks are compressed. Measured with the lab route's 20 simulated steps (two laser
 /// images and a stereo pair of 640 × 480, 1.24 MB a step; `write_cost_per_step` in
 /// tests/record_roundtrip.rs) on the 2-core target, a step recorded and flushed: zstd level 1

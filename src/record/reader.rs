@@ -1,11 +1,9 @@
 //! The reading side: [`Recording`].
 
 use super::{
-    LaserFrameMsg, OdometryMsg, PoseMsg, RecordError, Recorded, StereoFrameMsg, FORMAT_VERSION,
-    JSON_SCHEMA_NAME, LASER_FRAME_SCHEMA, LASER_FRAME_TOPIC, LASER_IMAGE_OFF_TOPIC,
-    LASER_IMAGE_TOPIC, LASER_POINTS_TOPIC, METADATA_NAME, ODOMETRY_SCHEMA, ODOMETRY_TOPIC,
-    POSE_EXACT_TOPIC, POSE_SCHEMA, POSE_TOPIC, STEREO_FRAME_SCHEMA, STEREO_FRAME_TOPIC,
-    STEREO_LEFT_TOPIC, STEREO_RIGHT_TOPIC, TF_TOPIC,
+    Fixed, LaserFrameMsg, OdometryMsg, PoseMsg, RecordError, Recorded, StereoFrameMsg,
+    FORMAT_VERSION, JSON_SCHEMA_NAME, LASER_FRAME_TOPIC, LASER_IMAGE_OFF_TOPIC, LASER_IMAGE_TOPIC,
+    METADATA_NAME, STEREO_FRAME_TOPIC, STEREO_LEFT_TOPIC, STEREO_RIGHT_TOPIC,
 };
 use dsloc_hal::{FrameMeta, GrayImage, LaserFrame, Odometry, Pose2, Stamp, StereoFrame};
 use foxglove::messages::RawImage;
@@ -235,38 +233,12 @@ impl Records {
 /// What a channel carries, from its topic and schema.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum Kind {
-    LaserFrame,
-    LaserImage,
-    LaserImageOff,
-    StereoFrame,
-    StereoLeft,
-    StereoRight,
-    Odometry,
-    PoseExact,
-    /// `/pose`, `/tf` and `/laser/points`: for viewing, skipped.
-    View,
+    /// One of the recorder's own channels.
+    Fixed(Fixed),
     /// A [`super::Recorder::json`] channel.
     Json,
     /// Another writer's channel: skipped.
     Foreign,
-}
-
-/// The schema a topic of the recorder must have, and what it carries.
-fn expected(topic: &str) -> Option<(&'static str, Kind)> {
-    Some(match topic {
-        LASER_FRAME_TOPIC => (LASER_FRAME_SCHEMA, Kind::LaserFrame),
-        LASER_IMAGE_TOPIC => ("foxglove.RawImage", Kind::LaserImage),
-        LASER_IMAGE_OFF_TOPIC => ("foxglove.RawImage", Kind::LaserImageOff),
-        STEREO_FRAME_TOPIC => (STEREO_FRAME_SCHEMA, Kind::StereoFrame),
-        STEREO_LEFT_TOPIC => ("foxglove.RawImage", Kind::StereoLeft),
-        STEREO_RIGHT_TOPIC => ("foxglove.RawImage", Kind::StereoRight),
-        ODOMETRY_TOPIC => (ODOMETRY_SCHEMA, Kind::Odometry),
-        POSE_EXACT_TOPIC => (POSE_SCHEMA, Kind::PoseExact),
-        POSE_TOPIC => ("foxglove.PoseInFrame", Kind::View),
-        TF_TOPIC => ("foxglove.FrameTransform", Kind::View),
-        LASER_POINTS_TOPIC => ("foxglove.PointCloud", Kind::View),
-        _ => return None,
-    })
 }
 
 /// A channel as the reader sees it.
@@ -389,22 +361,22 @@ impl Events<'_> {
             Ok(kind) => *kind,
             Err(reason) => return Err(self.corrupt(&topic, reason.clone())),
         };
-        if matches!(kind, Kind::View | Kind::Foreign) {
+        if matches!(kind, Kind::Foreign) || matches!(kind, Kind::Fixed(f) if f.view_only()) {
             return Ok(None);
         }
         let pending = self.pending.take();
         match (kind, pending) {
-            (Kind::LaserFrame, None) => {
+            (Kind::Fixed(Fixed::LaserFrame), None) => {
                 let meta: LaserFrameMsg = self.json(&topic, data)?;
                 self.pending = Some(Pending::Laser { meta, on: None });
                 Ok(None)
             }
-            (Kind::StereoFrame, None) => {
+            (Kind::Fixed(Fixed::StereoFrame), None) => {
                 let meta: StereoFrameMsg = self.json(&topic, data)?;
                 self.pending = Some(Pending::Stereo { meta, left: None });
                 Ok(None)
             }
-            (Kind::LaserImage, Some(Pending::Laser { meta, on: None })) => {
+            (Kind::Fixed(Fixed::LaserImage), Some(Pending::Laser { meta, on: None })) => {
                 let image = self.image(&topic, data)?;
                 if meta.laser_off {
                     self.pending = Some(Pending::Laser { meta, on: Some(image) });
@@ -416,7 +388,7 @@ impl Events<'_> {
                     laser_off: None,
                 })))
             }
-            (Kind::LaserImageOff, Some(Pending::Laser { meta, on: Some(on) }))
+            (Kind::Fixed(Fixed::LaserImageOff), Some(Pending::Laser { meta, on: Some(on) }))
                 if meta.laser_off =>
             {
                 let off = self.image(&topic, data)?;
@@ -426,12 +398,12 @@ impl Events<'_> {
                     laser_off: Some(off),
                 })))
             }
-            (Kind::StereoLeft, Some(Pending::Stereo { meta, left: None })) => {
+            (Kind::Fixed(Fixed::StereoLeft), Some(Pending::Stereo { meta, left: None })) => {
                 let left = self.image(&topic, data)?;
                 self.pending = Some(Pending::Stereo { meta, left: Some(left) });
                 Ok(None)
             }
-            (Kind::StereoRight, Some(Pending::Stereo { meta, left: Some(left) })) => {
+            (Kind::Fixed(Fixed::StereoRight), Some(Pending::Stereo { meta, left: Some(left) })) => {
                 let right = self.image(&topic, data)?;
                 Ok(Some(Recorded::Stereo(StereoFrame {
                     meta: FrameMeta { seq: meta.seq, stamp: Stamp(meta.stamp_ns) },
@@ -440,7 +412,7 @@ impl Events<'_> {
                     right,
                 })))
             }
-            (Kind::Odometry, None) => {
+            (Kind::Fixed(Fixed::Odometry), None) => {
                 let m: OdometryMsg = self.json(&topic, data)?;
                 Ok(Some(Recorded::Odometry {
                     step: m.step,
@@ -453,7 +425,7 @@ impl Events<'_> {
                     },
                 }))
             }
-            (Kind::PoseExact, None) => {
+            (Kind::Fixed(Fixed::PoseExact), None) => {
                 let m: PoseMsg = self.json(&topic, data)?;
                 Ok(Some(Recorded::Pose {
                     stamp: Stamp(m.stamp_ns),
@@ -501,7 +473,8 @@ impl Events<'_> {
 /// What a channel carries; an error (reported at its first message) for a recorder topic
 /// with the wrong schema or encoding, or an unknown dsloc schema.
 fn classify(topic: &str, schema: &str, message_encoding: &str) -> Result<Kind, String> {
-    if let Some((want, kind)) = expected(topic) {
+    if let Some(fixed) = Fixed::ALL.into_iter().find(|f| f.topic() == topic) {
+        let (want, kind) = (fixed.schema(), Kind::Fixed(fixed));
         let want_encoding = if want.starts_with("foxglove.") { "protobuf" } else { "json" };
         if schema != want || message_encoding != want_encoding {
             return Err(format!(

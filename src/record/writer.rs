@@ -1,11 +1,9 @@
 //! The writing side: [`Recorder`].
 
 use super::{
-    json_schema, Compression, LaserFrameMsg, OdometryMsg, PoseMsg, RecordError, StereoFrameMsg,
-    CHUNK_SIZE, FORMAT_VERSION, JSON_SCHEMA_NAME, LASER_FRAME_SCHEMA, LASER_FRAME_TOPIC,
-    LASER_IMAGE_OFF_TOPIC, LASER_IMAGE_TOPIC, LASER_POINTS_TOPIC, METADATA_NAME, ODOMETRY_SCHEMA,
-    ODOMETRY_TOPIC, POSE_EXACT_TOPIC, POSE_SCHEMA, POSE_TOPIC, RESERVED_TOPICS,
-    STEREO_FRAME_SCHEMA, STEREO_FRAME_TOPIC, STEREO_LEFT_TOPIC, STEREO_RIGHT_TOPIC, TF_TOPIC,
+    json_schema, Compression, Fixed, LaserFrameMsg, OdometryMsg, PoseMsg, RecordError,
+    StereoFrameMsg, CHUNK_SIZE, FORMAT_VERSION, JSON_SCHEMA_NAME, LASER_FRAME_SCHEMA,
+    METADATA_NAME, ODOMETRY_SCHEMA, POSE_SCHEMA, RESERVED_TOPICS, STEREO_FRAME_SCHEMA,
 };
 use dsloc_hal::{GrayImage, LaserFrame, Move, Odometry, Pose2, Stamp, StereoFrame};
 use foxglove::bytes::Bytes;
@@ -29,37 +27,6 @@ const STEREO_RIGHT_FRAME: &str = "stereo_right";
 const MAP_FRAME: &str = "map";
 /// Frame of the laser profiles: the robot.
 const ROBOT_FRAME: &str = "base_link";
-
-/// The channels every recording has, registered (and flushed) when it is created, in this
-/// order; the index is the [`Fixed`] discriminant.
-#[derive(Debug, Clone, Copy)]
-enum Fixed {
-    LaserFrame,
-    LaserImage,
-    LaserImageOff,
-    StereoFrame,
-    StereoLeft,
-    StereoRight,
-    Odometry,
-    PoseExact,
-    Pose,
-    Tf,
-    LaserPoints,
-}
-
-const FIXED: [Fixed; 11] = [
-    Fixed::LaserFrame,
-    Fixed::LaserImage,
-    Fixed::LaserImageOff,
-    Fixed::StereoFrame,
-    Fixed::StereoLeft,
-    Fixed::StereoRight,
-    Fixed::Odometry,
-    Fixed::PoseExact,
-    Fixed::Pose,
-    Fixed::Tf,
-    Fixed::LaserPoints,
-];
 
 /// A schema and the encoding of the messages that follow it.
 struct ChannelSpec {
@@ -128,7 +95,7 @@ struct Channel {
 pub struct Recorder {
     path: PathBuf,
     writer: mcap::Writer<BufWriter<File>>,
-    /// The channels of [`FIXED`], by index.
+    /// The channels of [`Fixed::ALL`], by index.
     fixed: Vec<Channel>,
     /// The channels of [`Recorder::json`], by topic.
     json: HashMap<String, Channel>,
@@ -187,8 +154,8 @@ impl Recorder {
         writer
             .write_metadata(&mcap::records::Metadata { name: METADATA_NAME.into(), metadata })
             .map_err(|e| write_err("metadata", e))?;
-        let mut fixed = Vec::with_capacity(FIXED.len());
-        for kind in FIXED {
+        let mut fixed = Vec::with_capacity(Fixed::ALL.len());
+        for kind in Fixed::ALL {
             let spec = kind.spec();
             let schema_id = if spec.schema_name.is_empty() {
                 0
@@ -493,24 +460,6 @@ impl Recorder {
     }
 }
 
-impl Fixed {
-    fn topic(self) -> &'static str {
-        match self {
-            Fixed::LaserFrame => LASER_FRAME_TOPIC,
-            Fixed::LaserImage => LASER_IMAGE_TOPIC,
-            Fixed::LaserImageOff => LASER_IMAGE_OFF_TOPIC,
-            Fixed::StereoFrame => STEREO_FRAME_TOPIC,
-            Fixed::StereoLeft => STEREO_LEFT_TOPIC,
-            Fixed::StereoRight => STEREO_RIGHT_TOPIC,
-            Fixed::Odometry => ODOMETRY_TOPIC,
-            Fixed::PoseExact => POSE_EXACT_TOPIC,
-            Fixed::Pose => POSE_TOPIC,
-            Fixed::Tf => TF_TOPIC,
-            Fixed::LaserPoints => LASER_POINTS_TOPIC,
-        }
-    }
-}
-
 /// A device stamp as a protobuf timestamp (seconds saturate past year 2106 of the device
 /// clock; the exact stamp is in the MCAP log time and the dsloc messages).
 fn timestamp(stamp: Stamp) -> Timestamp {
@@ -526,5 +475,21 @@ fn identity_pose() -> Pose {
     Pose {
         position: Some(Vector3 { x: 0.0, y: 0.0, z: 0.0 }),
         orientation: Some(Quaternion { x: 0.0, y: 0.0, z: 0.0, w: 1.0 }),
+    }
+}
+
+#[cfg(test)]
+mod fixed_tests {
+    use super::Fixed;
+
+    #[test]
+    fn every_channel_is_written_with_the_schema_the_reader_expects() {
+        for f in Fixed::ALL {
+            let spec = f.spec();
+            assert_eq!(spec.topic, f.topic());
+            assert_eq!(spec.schema_name, f.schema(), "{f:?}");
+            let encoding = if f.schema().starts_with("foxglove.") { "protobuf" } else { "json" };
+            assert_eq!(spec.message_encoding, encoding, "{f:?}");
+        }
     }
 }

@@ -405,7 +405,14 @@ mod tests {
         assert!((odo.dtheta_rad - 0.1).abs() < 0.01, "{odo:?}");
         // A replug while plugged is an unplug and a replug at once.
         sim.replug().unwrap();
-        assert_eq!(wheel.heartbeat().unwrap_err().kind(), ErrorKind::Disconnected);
+        // The old pty closes as the firmware switches over: a heartbeat already in flight may
+        // still be answered, the next ones find the port gone.
+        let gone = (0..5).find_map(|_| {
+            let r = wheel.heartbeat().err();
+            std::thread::sleep(Duration::from_millis(20));
+            r
+        });
+        assert_eq!(gone.map(|e| e.kind()), Some(ErrorKind::Disconnected));
         wheel.reconnect().unwrap();
         wheel.heartbeat().unwrap();
     }
