@@ -2,7 +2,8 @@
 //! capture-to-publish time of each step and the process's resident memory as it goes.
 //!
 //! `cargo bench --bench daemon_soak` (1,000 steps, ~8 min on 2 cores);
-//! `DSLOC_SOAK_STEPS=100 cargo bench --bench daemon_soak` for a short run.
+//! `DSLOC_SOAK_STEPS=100 cargo bench --bench daemon_soak` for a short run;
+//! `DSLOC_SOAK_TRACE=1` prints the memory at every state transition.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use dsloc::config::Config;
@@ -14,15 +15,20 @@ use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
 use std::time::Instant;
 
-/// Resident set size of this process, MiB.
-fn rss_mib() -> f64 {
+/// One field of /proc/self/status in MiB (VmRSS, RssAnon, RssFile, RssShmem, VmHWM).
+fn status_mib(field: &str) -> f64 {
     let status = std::fs::read_to_string("/proc/self/status").unwrap_or_default();
     let kib = status
         .lines()
-        .find_map(|l| l.strip_prefix("VmRSS:"))
+        .find_map(|l| l.strip_prefix(field)?.strip_prefix(':'))
         .and_then(|v| v.trim().trim_end_matches("kB").trim().parse::<f64>().ok())
         .unwrap_or(f64::NAN);
     kib / 1024.0
+}
+
+/// Resident set size of this process, MiB.
+fn rss_mib() -> f64 {
+    status_mib("VmRSS")
 }
 
 /// The lab route as goals, for an operator who sends the robot on again after it stood.
@@ -49,6 +55,16 @@ struct Soak {
 
 impl Observer for Soak {
     fn status(&mut self, s: &StatusReport) {
+        if std::env::var_os("DSLOC_SOAK_TRACE").is_some() {
+            eprintln!(
+                "status {:?} step {}: RSS {:.1} MiB anon {:.1} peak {:.1}",
+                s.daemon_state(),
+                s.step,
+                rss_mib(),
+                status_mib("RssAnon"),
+                status_mib("VmHWM")
+            );
+        }
         // Standing without goals (the localization was lost and the goals given up): send the
         // route again, as an operator would.
         let lost = s.daemon_state() == Some(DaemonState::Fault)
@@ -73,8 +89,12 @@ impl Observer for Soak {
             let rss = rss_mib();
             self.rss.push((r.step, rss));
             eprintln!(
-                "step {:>5}: RSS {rss:>6.1} MiB, {:.0} s",
+                "step {:>5}: RSS {rss:>6.1} MiB (anon {:.1}, file {:.1}, shmem {:.1}; peak {:.1}), {:.0} s",
                 r.step,
+                status_mib("RssAnon"),
+                status_mib("RssFile"),
+                status_mib("RssShmem"),
+                status_mib("VmHWM"),
                 self.started.elapsed().as_secs_f64()
             );
         }

@@ -1,6 +1,7 @@
 //! Pose delivery over shared memory: a publisher sends `dsloc/pose` samples stamped with
 //! CLOCK_MONOTONIC, a subscriber in a second process (this binary again) receives them and
-//! measures the delay. `cargo bench --bench pose_latency`.
+//! measures the delay; the publisher also times its own `publish` call, which on this machine is
+//! nearly all of the delay. `cargo bench --bench pose_latency`.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use dsloc::ipc::{Ipc, PoseStamped};
@@ -54,6 +55,7 @@ fn main() {
     assert_eq!(line.trim(), "ready");
     std::thread::sleep(Duration::from_millis(200));
     // 2 kHz: far faster than the daemon's few poses a second, slow enough not to queue.
+    let mut publish_us = Vec::with_capacity(SAMPLES as usize + 100);
     for seq in 0..SAMPLES + 100 {
         let pose = PoseStamped::new(
             seq,
@@ -63,6 +65,7 @@ fn main() {
             0,
         );
         publisher.publish(pose).unwrap();
+        publish_us.push(clock::now().0.saturating_sub(pose.stamp_ns) as f64 / 1e3);
         std::thread::sleep(Duration::from_micros(500));
         if child.try_wait().unwrap().is_some() {
             break;
@@ -70,5 +73,15 @@ fn main() {
     }
     let rest = std::io::read_to_string(out).unwrap();
     print!("{rest}");
+    publish_us.sort_by(f64::total_cmp);
+    let q = |x: f64| publish_us[((publish_us.len() - 1) as f64 * x).round() as usize];
+    println!(
+        "of which the publish call µs: median {:.2}, p90 {:.2}, p99 {:.2}, p99.9 {:.2}, max {:.2}",
+        q(0.5),
+        q(0.9),
+        q(0.99),
+        q(0.999),
+        q(1.0)
+    );
     child.wait().unwrap();
 }

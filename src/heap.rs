@@ -6,7 +6,7 @@
 //! freed memory in the process removes that cost, at the price of holding the peak heap (about
 //! the pyramids of two images) for the daemon's life, which is what a real-time loop wants.
 
-/// Keep freed memory mapped: no `mmap` for large blocks, no trimming of the heap, two arenas.
+/// Keep freed memory mapped: no `mmap` for large blocks, no trimming of the heap, one arena.
 /// Returns whether glibc took the settings (false on other C libraries).
 pub fn keep_freed_memory() -> bool {
     #[cfg(all(target_os = "linux", target_env = "gnu"))]
@@ -18,7 +18,7 @@ pub fn keep_freed_memory() -> bool {
             // Few arenas: every thread that ever ran SIFT would otherwise keep an arena holding
             // its peak (never trimmed, per the above), and the resident memory would grow with
             // the threads the loop has used.
-            (libc::M_ARENA_MAX, 2),
+            (libc::M_ARENA_MAX, 1),
         ];
         settings.iter().all(|&(param, value)| {
             // SAFETY: mallopt only changes glibc's allocator parameters; it is thread-safe

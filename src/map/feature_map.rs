@@ -16,6 +16,8 @@ pub struct MapFeature {
     pub descriptor: Descriptor,
     /// How many views saw it (at most one observation per view).
     pub observations: u32,
+    /// The last view that saw it (views are counted from 0 by `FeatureMap::insert`).
+    pub last_seen_view: u64,
 }
 
 /// What one `FeatureMap::insert` did.
@@ -27,6 +29,8 @@ pub struct FeatureUpdate {
     pub added: usize,
     /// Landmarks left out (a position or descriptor value that is not finite).
     pub rejected: usize,
+    /// Features forgotten to keep the map within `feature_max` (the least recently seen).
+    pub evicted: usize,
 }
 
 type Cell = (i64, i64, i64);
@@ -35,10 +39,15 @@ type Cell = (i64, i64, i64);
 /// descriptor is closer than `feature_max_descriptor_distance` is merged into it; each feature
 /// takes at most one landmark of a view, the closest descriptors paired first. A spatial hash
 /// grid with cells of the merge radius keeps an insert linear in the landmarks.
+///
+/// The map is local: past `feature_max` features, the least recently seen (then the least
+/// observed) are forgotten, down to 90 % of the bound so that eviction runs seldom.
 #[derive(Debug, Clone)]
 pub struct FeatureMap {
     radius_mm: f64,
     max_distance: f64,
+    max_features: usize,
+    views: u64,
     grid: HashMap<Cell, Vec<usize>>,
     features: Vec<MapFeature>,
 }
@@ -54,6 +63,8 @@ impl FeatureMap {
         FeatureMap {
             radius_mm: if ok(r) { r } else { d.feature_merge_radius_mm },
             max_distance: if ok(m) { m } else { d.feature_max_descriptor_distance },
+            max_features: if params.feature_max > 0 { params.feature_max } else { d.feature_max },
+            views: 0,
             grid: HashMap::new(),
             features: Vec::new(),
         }
@@ -66,6 +77,8 @@ impl FeatureMap {
             update.rejected = view.landmarks.len();
             return update;
         }
+        let this_view = self.views;
+        self.views += 1;
         let placed: Vec<(Vector3<f64>, &Landmark)> = view
             .landmarks
             .iter()
@@ -105,7 +118,7 @@ impl FeatureMap {
             }
             landmark_used[l] = true;
             feature_used[f] = true;
-            self.merge(f, &placed[l].0, &placed[l].1.descriptor);
+            self.merge(f, &placed[l].0, &placed[l].1.descriptor, this_view);
             update.merged += 1;
         }
         for ((position, lm), used) in placed.iter().zip(landmark_used) {
@@ -114,11 +127,46 @@ impl FeatureMap {
                     position_mm: *position,
                     descriptor: lm.descriptor,
                     observations: 1,
+                    last_seen_view: this_view,
                 });
                 update.added += 1;
             }
         }
+        if self.features.len() > self.max_features {
+            update.evicted = self.evict(self.max_features - self.max_features / 10);
+        }
         update
+    }
+
+    /// Keep the `keep` most recently seen features (ties: the most observed); rebuild the grid.
+    fn evict(&mut self, keep: usize) -> usize {
+        let before = self.features.len();
+        if keep >= before {
+            return 0;
+        }
+        // Newest first: the features sorted by this key, the first `keep` stay.
+        let key = |f: &MapFeature| std::cmp::Reverse((f.last_seen_view, f.observations));
+        let mut keys: Vec<_> = self.features.iter().map(key).collect();
+        keys.select_nth_unstable(keep);
+        let cutoff = keys[keep];
+        // Features strictly newer than the cutoff stay; of those equal to it, as many as fit.
+        let mut room = keep - keys[..keep].iter().filter(|k| **k < cutoff).count();
+        self.features.retain(|f| match key(f).cmp(&cutoff) {
+            std::cmp::Ordering::Less => true,
+            std::cmp::Ordering::Equal if room > 0 => {
+                room -= 1;
+                true
+            }
+            _ => false,
+        });
+        let cells: Vec<_> = self.features.iter().map(|f| self.cell(&f.position_mm)).collect();
+        self.grid.clear();
+        for (i, cell) in cells.into_iter().enumerate() {
+            if let Some(cell) = cell {
+                self.grid.entry(cell).or_default().push(i);
+            }
+        }
+        before - self.features.len()
     }
 
     /// The features, in the order they were first seen.
@@ -132,6 +180,11 @@ impl FeatureMap {
 
     pub fn is_empty(&self) -> bool {
         self.features.is_empty()
+    }
+
+    /// The most features the map keeps (`map.feature_max`).
+    pub fn max_features(&self) -> usize {
+        self.max_features
     }
 
     /// Forget everything.
@@ -170,9 +223,10 @@ impl FeatureMap {
     }
 
     /// Fold one observation into feature `f` (running means); move it to its new cell.
-    fn merge(&mut self, f: usize, position: &Vector3<f64>, descriptor: &Descriptor) {
+    fn merge(&mut self, f: usize, position: &Vector3<f64>, descriptor: &Descriptor, view: u64) {
         let Some(feature) = self.features.get_mut(f) else { return };
         let before = feature.position_mm;
+        feature.last_seen_view = view;
         feature.observations = feature.observations.saturating_add(1);
         let w = 1.0 / f64::from(feature.observations);
         feature.position_mm += (position - feature.position_mm) * w;

@@ -29,6 +29,8 @@ pub struct MapParams {
     pub feature_merge_radius_mm: f64,
     /// ... and only if their descriptors are this close (L2 over the 128 SIFT values).
     pub feature_max_descriptor_distance: f64,
+    /// The most features the SIFT map keeps; past it the least recently seen are forgotten.
+    pub feature_max: usize,
 }
 
 impl Default for MapParams {
@@ -37,6 +39,7 @@ impl Default for MapParams {
             laser_cell_mm: 20.0,
             feature_merge_radius_mm: 50.0,
             feature_max_descriptor_distance: 250.0,
+            feature_max: 20_000,
         }
     }
 }
@@ -56,6 +59,8 @@ impl MapParams {
         p.check("feature_merge_radius_mm", ok, "must be in (0, 1000]");
         let d = self.feature_max_descriptor_distance;
         p.check("feature_max_descriptor_distance", d.is_finite() && d > 0.0, "must be > 0");
+        let n = self.feature_max;
+        p.check("feature_max", (100..=10_000_000).contains(&n), "must be in 100..=10000000");
         p.into_vec()
     }
 }

@@ -184,11 +184,17 @@ fn params_validate_and_name_their_keys() {
         laser_cell_mm: 0.0,
         feature_merge_radius_mm: f64::NAN,
         feature_max_descriptor_distance: -1.0,
+        feature_max: 5,
     };
     let keys: Vec<String> = bad.validate("map").into_iter().map(|(k, _)| k).collect();
     assert_eq!(
         keys,
-        ["map.laser_cell_mm", "map.feature_merge_radius_mm", "map.feature_max_descriptor_distance"]
+        [
+            "map.laser_cell_mm",
+            "map.feature_merge_radius_mm",
+            "map.feature_max_descriptor_distance",
+            "map.feature_max"
+        ]
     );
     let parsed: MapParams = toml::from_str("laser_cell_mm = 25.0").unwrap();
     assert_eq!(parsed.laser_cell_mm, 25.0);
@@ -207,4 +213,28 @@ fn pictures_without_a_font_have_no_text_but_everything_else() {
     assert!(!svg.contains("<text"));
     assert_eq!(svg.matches("<circle").count(), 3 + 2);
     assert_eq!(svg.matches(r##"fill="#0046AA""##).count(), 3);
+}
+
+#[test]
+fn past_its_bound_the_map_forgets_the_least_recently_seen() {
+    let params = MapParams { feature_max: 100, ..MapParams::default() };
+    let mut map = FeatureMap::new(&params);
+    // Landmarks 1 m apart (never merged), 30 new ones a view; the first view's landmarks are
+    // seen again in every view, so they stay however many others come and go.
+    let kept: Vec<[f64; 3]> = (0..30).map(|i| [1000.0, 1000.0 * f64::from(i), 0.0]).collect();
+    let mut evicted = 0;
+    for v in 0..20 {
+        let mut points = kept.clone();
+        points
+            .extend((0..30).map(|i| [5000.0 + 1000.0 * f64::from(v), 1000.0 * f64::from(i), 0.0]));
+        let update = map.insert(&Pose2::default(), &seen_from(&Pose2::default(), &points));
+        evicted += update.evicted;
+        assert!(map.len() <= 100, "view {v}: {} features", map.len());
+    }
+    assert!(evicted > 0);
+    assert_eq!(map.features().filter(|f| f.observations == 20).count(), 30);
+    // The newest view's landmarks are all there; the grid still finds every feature.
+    assert!(map.features().filter(|f| f.last_seen_view == 19).count() >= 60);
+    let again = map.insert(&Pose2::default(), &seen_from(&Pose2::default(), &kept));
+    assert_eq!((again.merged, again.added), (30, 0));
 }
