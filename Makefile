@@ -6,7 +6,8 @@ CARGO ?= cargo
 APT_PACKAGES := libopencv-dev clang libclang-dev libudev-dev pkg-config fonts-dejavu-core systemd
 OUT ?= out
 
-.PHONY: all deps build run test lint fmt bench clean install uninstall pyvenv
+.PHONY: all deps build run test lint fmt bench clean install uninstall pyvenv peers-venv \
+  bench-peers
 
 all: build
 
@@ -39,21 +40,47 @@ run: build
 test: deps pyvenv
 	$(CARGO) test --workspace
 
-# The Python example's environment (examples/python, tests/daemon_ipc.rs): target/pyvenv with
-# the iceoryx2 package of the crate's version. Creates the venv when absent, installs the
-# package when it is missing or of another version; keeps whatever else the venv holds.
+# The Python examples' environment (examples/python; tests/daemon_ipc.rs, tests/record_foxglove.rs):
+# target/pyvenv with the iceoryx2 package of the crate's version, and for the recording checker
+# (examples/python/check_mcap.py) the official mcap reader, mcap-protobuf-support (decodes
+# protobuf from the schema's FileDescriptorSet, as Foxglove does) with the protobuf runtime it
+# decodes with, and jsonschema. Creates the venv when absent, installs the packages when one is
+# missing or of another version; keeps whatever else the venv holds.
 PYVENV_IOX2 := 0.10.0
+PYVENV_PACKAGES := iceoryx2==$(PYVENV_IOX2) mcap==1.6.0 mcap-protobuf-support==0.6.0 \
+  protobuf==7.37.0 jsonschema==4.26.0
 pyvenv:
 	@py=target/pyvenv/bin/python; \
-	if $$py -c 'import sys, importlib.metadata as m; sys.exit(m.version("iceoryx2") != "$(PYVENV_IOX2)")' 2>/dev/null; then exit 0; fi; \
+	if $$py -c 'import sys, importlib.metadata as m; sys.exit(any(m.version(n) != v for n, v in (a.split("==") for a in sys.argv[1:])))' \
+	  $(PYVENV_PACKAGES) 2>/dev/null; then exit 0; fi; \
 	if [ ! -x $$py ]; then \
 	  command -v python3 >/dev/null || { echo "dsloc: python3 not found; apt-get install python3 python3-venv" >&2; exit 1; }; \
 	  echo "dsloc: creating target/pyvenv"; \
 	  python3 -m venv target/pyvenv || { echo "dsloc: python3 -m venv failed; apt-get install python3-venv, remove target/pyvenv and retry" >&2; exit 1; }; \
 	fi; \
-	echo "dsloc: installing iceoryx2==$(PYVENV_IOX2) into target/pyvenv"; \
-	$$py -m pip install --quiet --disable-pip-version-check "iceoryx2==$(PYVENV_IOX2)" \
-	  || { echo "dsloc: pip could not install iceoryx2==$(PYVENV_IOX2) into target/pyvenv" >&2; exit 1; }
+	echo "dsloc: installing $(PYVENV_PACKAGES) into target/pyvenv"; \
+	$$py -m pip install --quiet --disable-pip-version-check $(PYVENV_PACKAGES) \
+	  || { echo "dsloc: pip could not install $(PYVENV_PACKAGES) into target/pyvenv" >&2; exit 1; }
+
+# The peers of benches/compare_icp.py (TrICP beside small_gicp and Open3D): target/peers-venv
+# with these pinned versions (numpy: the version they install), made and checked as pyvenv.
+PEERS_PACKAGES := small-gicp==1.0.1 open3d==0.20.0 numpy==2.4.6
+peers-venv:
+	@py=target/peers-venv/bin/python; \
+	if $$py -c 'import sys, importlib.metadata as m; sys.exit(any(m.version(n) != v for n, v in (a.split("==") for a in sys.argv[1:])))' \
+	  $(PEERS_PACKAGES) 2>/dev/null; then exit 0; fi; \
+	if [ ! -x $$py ]; then \
+	  command -v python3 >/dev/null || { echo "dsloc: python3 not found; apt-get install python3 python3-venv" >&2; exit 1; }; \
+	  echo "dsloc: creating target/peers-venv"; \
+	  python3 -m venv target/peers-venv || { echo "dsloc: python3 -m venv failed; apt-get install python3-venv, remove target/peers-venv and retry" >&2; exit 1; }; \
+	fi; \
+	echo "dsloc: installing $(PEERS_PACKAGES) into target/peers-venv"; \
+	$$py -m pip install --quiet --disable-pip-version-check $(PEERS_PACKAGES) \
+	  || { echo "dsloc: pip could not install $(PEERS_PACKAGES) into target/peers-venv" >&2; exit 1; }
+
+# TrICP beside the peers on the Intel log and the simulator (benches/compare_icp.sh).
+bench-peers: peers-venv
+	benches/compare_icp.sh
 
 lint: deps
 	$(CARGO) fmt --all -- --check
@@ -62,9 +89,20 @@ lint: deps
 fmt:
 	$(CARGO) fmt --all
 
-bench: deps
+# Every figure of BENCHMARKS.md and docs/RESULTS.md, in the order of BENCHMARKS.md (about 25
+# minutes on 2 cores). The EuRoC and Intel comparisons read ../shared/data (CARMEN_LOG and
+# benches/euroc_compare.sh's argument point elsewhere).
+bench: deps pyvenv peers-venv
 	$(CARGO) bench -p dsloc-hal --bench render
 	$(CARGO) bench --bench laser_extract --bench tricp --bench vision --bench fusion
+	benches/euroc_compare.sh
+	$(CARGO) bench --bench daemon_soak
+	$(CARGO) bench --bench pose_latency
+	$(CARGO) test --release --test record_roundtrip -- --ignored --nocapture write_cost_per_step
+	benches/compare_icp.sh
+	for e in overlap features fusion maps; do ./target/release/dsloc experiment $$e --out $(OUT)/experiments || exit 1; done
+	./target/release/dsloc experiment maps --levels 0.03 --out $(OUT)/experiments-few
+	./target/release/dsloc calibrate-errors --out $(OUT)/calibration.toml
 
 clean:
 	$(CARGO) clean

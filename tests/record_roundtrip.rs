@@ -77,6 +77,7 @@ fn record(rec: &mut Recorder, event: &Recorded) -> Result<(), RecordError> {
         Recorded::Stereo(f) => rec.stereo(f),
         Recorded::Odometry { step, mv, odometry } => rec.odometry(*step, mv, odometry),
         Recorded::Pose { stamp, pose, flags } => rec.pose(*stamp, pose, *flags),
+        Recorded::Truth { stamp, pose } => rec.truth(*stamp, pose),
         Recorded::Json { topic, stamp, value } => rec.json(topic, *stamp, value),
     }
 }

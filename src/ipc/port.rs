@@ -4,7 +4,10 @@ use super::{IpcError, Topic, TransferError};
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::*;
+use iceoryx2::sample_mut_uninit::SampleMutUninit;
+use std::cell::RefCell;
 use std::marker::PhantomData;
+use std::mem::MaybeUninit;
 use std::time::Duration;
 
 /// A subscriber that stops reading loses the oldest samples, never blocks the daemon.
@@ -87,7 +90,8 @@ impl Ipc {
     pub fn publisher<T: Topic>(&self) -> Result<TopicPublisher<T>, IpcError> {
         let publisher =
             service::<T>(&self.node)?.publisher_builder().create().map_err(port_error::<T>)?;
-        Ok(TopicPublisher { publisher, _topic: PhantomData })
+        let next = RefCell::new(publisher.loan_uninit().ok());
+        Ok(TopicPublisher { next, publisher, _topic: PhantomData })
     }
 
     /// A subscriber on `T`'s service (created when absent).
@@ -129,6 +133,9 @@ pub(super) fn port_error<T: Topic>(e: impl std::fmt::Display) -> IpcError {
 
 /// Publishes `T` on its service.
 pub struct TopicPublisher<T: Topic> {
+    /// A sample loaned after the last send: the loan is half the cost of a publish when the
+    /// caches are cold (`benches/pose_latency.rs`), and it is off the pose's path this way.
+    next: RefCell<Option<SampleMutUninit<ipc::Service, MaybeUninit<T>, ()>>>,
     publisher: Publisher<ipc::Service, T, ()>,
     _topic: PhantomData<T>,
 }
@@ -140,17 +147,23 @@ impl<T: Topic> std::fmt::Debug for TopicPublisher<T> {
 }
 
 impl<T: Topic> TopicPublisher<T> {
-    /// Send one value to every subscriber (zero-copy).
+    /// Send one value to every subscriber (zero-copy), then loan the sample of the next one.
     pub fn publish(&self, value: T) -> Result<(), TransferError> {
         let service = || T::SERVICE.to_string();
-        let sample = self
-            .publisher
-            .loan_uninit()
-            .map_err(|e| TransferError::Loan { service: service(), reason: e.to_string() })?;
+        let held = self.next.borrow_mut().take();
+        let sample = match held {
+            Some(sample) => sample,
+            None => self
+                .publisher
+                .loan_uninit()
+                .map_err(|e| TransferError::Loan { service: service(), reason: e.to_string() })?,
+        };
         sample
             .write_payload(value)
             .send()
             .map_err(|e| TransferError::Send { service: service(), reason: e.to_string() })?;
+        // A failed loan here is tried again, with its error, by the next publish.
+        *self.next.borrow_mut() = self.publisher.loan_uninit().ok();
         Ok(())
     }
 }

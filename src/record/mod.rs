@@ -1,10 +1,12 @@
 //! Recording and replay: every frame, odometry, estimate and pose of a run in one MCAP file.
 //!
-//! [`Recorder`] writes, [`Recording`] reads back. The file opens in the Foxglove app as it is:
+//! [`Recorder`] writes, [`Recording`] reads back. The file is for the Foxglove app as it is:
 //! images, poses and laser profiles use Foxglove's well-known protobuf schemas (from the
 //! `foxglove` crate), and everything Foxglove has no schema for is JSON with a JSON schema of
-//! ours, named `dsloc.*`. The reader rebuilds what was written bit for bit, so that a replay
-//! re-runs the localization offline exactly as it ran on the robot.
+//! ours, named `dsloc.*`, within what Foxglove's schema parser reads. The app itself was not
+//! run on it; examples/python/check_mcap.py checks a file as Foxglove reads it, with other
+//! MCAP implementations (tests/record_foxglove.rs). The reader rebuilds what was written bit
+//! for bit, so that a replay re-runs the localization offline exactly as it ran on the robot.
 //!
 //! # Topics
 //!
@@ -20,24 +22,31 @@
 //! | `/pose` | `foxglove.PoseInFrame` (protobuf) | the same pose in frame `map`, metres (REP-103) |
 //! | `/tf` | `foxglove.FrameTransform` (protobuf) | the same pose as the transform `map` → `base_link` |
 //! | `/laser/points` | `foxglove.PointCloud` (protobuf) | a laser profile in frame `base_link`, metres |
-//! | any other | `dsloc.Json` (json) | free JSON, e.g. each step's report ([`Recorder::json`]) |
+//! | `/truth/pose` | `dsloc.Pose` (json) | the simulator's true pose (world frame, mm, rad), each step; simulated devices only |
+//! | any other | `dsloc.Json` (json) | a JSON object, e.g. each step's report ([`Recorder::json`]) |
 //!
 //! A frame is one `dsloc.*Frame` message followed at once by its images; the images carry the
 //! pixels, the JSON message the exact sequence number and stamps. Every message's MCAP log time
 //! (and publish time) is the device stamp it carries, in nanoseconds of the device's monotonic
-//! clock, so Foxglove's timeline is the robot's. `/pose`, `/tf` and `/laser/points` are for
+//! clock, so Foxglove's timeline is the robot's. `/odometry` is the exception: the wheel
+//! controller keeps a clock of its own (the simulator's starts at zero), so its log time is the
+//! host's monotonic clock, the cameras' clock, when the move ended; the controller's stamp is in
+//! the message. `/pose`, `/tf` and `/laser/points` are for
 //! viewing only (with `/tf`, Foxglove's 3D panel places each laser profile in the map): the
 //! reader skips them (the exact pose is `/pose/exact`), as it skips channels of other writers.
 //!
 //! Floating-point values round-trip exactly: JSON numbers are written in the shortest form that
 //! parses back to the same `f64` (serde_json with `float_roundtrip`), and the non-finite values
 //! JSON has no number for are written as the strings `"inf"`, `"-inf"`, `"NaN"` and, for a NaN
-//! other than the default one, `"NaN(0x…)"` with its bits.
+//! other than the default one, `"NaN(0x…)"` with its bits. The JSON schemas keep to what
+//! Foxglove's schema parser reads, one type per field, so those strings are outside them (a pose
+//! or odometry is never expected to be anything but finite).
 //!
 //! # Versions
 //!
 //! The file starts with an MCAP metadata record named `dsloc` whose `version` is
-//! [`FORMAT_VERSION`]; the reader refuses files without it or with another version.
+//! [`FORMAT_VERSION`]; the reader refuses files without it or with another version. Files of
+//! version 1 written before `/truth/pose` existed read as they did (without truth).
 //!
 //! # Crashes
 //!
@@ -90,9 +99,11 @@ pub const POSE_TOPIC: &str = "/pose";
 pub const TF_TOPIC: &str = "/tf";
 /// Topic of the laser profiles for Foxglove (`foxglove.PointCloud`, frame `base_link`).
 pub const LASER_POINTS_TOPIC: &str = "/laser/points";
+/// Topic of the simulator's true poses (`dsloc.Pose`, world frame), for calibration.
+pub const TRUTH_POSE_TOPIC: &str = "/truth/pose";
 
 /// The topics [`Recorder`] writes itself; [`Recorder::json`] refuses them.
-pub const RESERVED_TOPICS: [&str; 11] = [
+pub const RESERVED_TOPICS: [&str; 12] = [
     LASER_FRAME_TOPIC,
     LASER_IMAGE_TOPIC,
     LASER_IMAGE_OFF_TOPIC,
@@ -104,6 +115,7 @@ pub const RESERVED_TOPICS: [&str; 11] = [
     POSE_TOPIC,
     TF_TOPIC,
     LASER_POINTS_TOPIC,
+    TRUTH_POSE_TOPIC,
 ];
 
 /// The channels every recording has, registered (and flushed) when it is created, in the
@@ -121,10 +133,11 @@ pub(crate) enum Fixed {
     Pose,
     Tf,
     LaserPoints,
+    TruthPose,
 }
 
 impl Fixed {
-    pub(crate) const ALL: [Fixed; 11] = [
+    pub(crate) const ALL: [Fixed; 12] = [
         Fixed::LaserFrame,
         Fixed::LaserImage,
         Fixed::LaserImageOff,
@@ -136,6 +149,7 @@ impl Fixed {
         Fixed::Pose,
         Fixed::Tf,
         Fixed::LaserPoints,
+        Fixed::TruthPose,
     ];
 
     pub(crate) fn topic(self) -> &'static str {
@@ -151,6 +165,7 @@ impl Fixed {
             Fixed::Pose => POSE_TOPIC,
             Fixed::Tf => TF_TOPIC,
             Fixed::LaserPoints => LASER_POINTS_TOPIC,
+            Fixed::TruthPose => TRUTH_POSE_TOPIC,
         }
     }
 
@@ -160,7 +175,7 @@ impl Fixed {
             Fixed::LaserFrame => LASER_FRAME_SCHEMA,
             Fixed::StereoFrame => STEREO_FRAME_SCHEMA,
             Fixed::Odometry => ODOMETRY_SCHEMA,
-            Fixed::PoseExact => POSE_SCHEMA,
+            Fixed::PoseExact | Fixed::TruthPose => POSE_SCHEMA,
             Fixed::LaserImage | Fixed::LaserImageOff | Fixed::StereoLeft | Fixed::StereoRight => {
                 "foxglove.RawImage"
             }
@@ -216,6 +231,13 @@ pub enum Recorded {
         pose: Pose2,
         /// The caller's flags.
         flags: u32,
+    },
+    /// The simulator's true pose, as [`Recorder::truth`] got it. A replay ignores it.
+    Truth {
+        /// The stamp of the step's frames.
+        stamp: Stamp,
+        /// The true pose in the world frame, mm and rad.
+        pose: Pose2,
     },
     /// A JSON value, as [`Recorder::json`] got it.
     Json {
@@ -474,11 +496,19 @@ mod exact_f64 {
 }
 
 /// JSON schemas of the dsloc channels (draft 2020-12), for Foxglove and other readers.
+///
+/// They keep to what Foxglove's JSON-schema parser maps to fields (it refuses the channel
+/// otherwise): an object at the root and in every nested object, with `properties`, each of
+/// one `type` (`boolean`, `integer`, `number`, `string`, `object`, `array`) and `oneOf` only
+/// for numeric constants; `anyOf`, `enum` and the like it ignores. So a float is
+/// `"type": "number"`: the strings a value that is not finite is written as (`"inf"`,
+/// `"-inf"`, `"NaN"`, `"NaN(0x…)"`; never expected in a pose or odometry) are outside the
+/// schemas, and such a message fails a validation against them, as Foxglove could not plot it.
 mod json_schema {
-    /// A number, or one of the strings for the non-finite values.
+    /// A float (module docs: the non-finite values).
     macro_rules! num {
         () => {
-            r#"{"oneOf": [{"type": "number"}, {"type": "string", "pattern": "^(inf|-inf|NaN|NaN\\(0x[0-9a-f]{16}\\))$"}]}"#
+            r#"{"type": "number"}"#
         };
     }
     macro_rules! stamp {
@@ -486,9 +516,16 @@ mod json_schema {
             r#"{"type": "integer", "minimum": 0, "description": "ns, device monotonic clock"}"#
         };
     }
+    macro_rules! draft {
+        () => {
+            r#""$schema": "https://json-schema.org/draft/2020-12/schema","#
+        };
+    }
 
     pub const LASER_FRAME: &str = concat!(
-        r#"{"title": "dsloc.LaserFrame", "type": "object", "additionalProperties": false,
+        r#"{"#,
+        draft!(),
+        r#" "title": "dsloc.LaserFrame", "type": "object", "additionalProperties": false,
 "description": "A laser-line frame; its images follow on /laser/image (and /laser/image_off).",
 "required": ["seq", "stamp_ns", "laser_off"], "properties": {
 "seq": {"type": "integer", "minimum": 0},
@@ -499,7 +536,9 @@ mod json_schema {
     );
 
     pub const STEREO_FRAME: &str = concat!(
-        r#"{"title": "dsloc.StereoFrame", "type": "object", "additionalProperties": false,
+        r#"{"#,
+        draft!(),
+        r#" "title": "dsloc.StereoFrame", "type": "object", "additionalProperties": false,
 "description": "A stereo pair; its images follow on /stereo/left and /stereo/right.",
 "required": ["seq", "stamp_ns", "right_stamp_ns"], "properties": {
 "seq": {"type": "integer", "minimum": 0},
@@ -512,17 +551,22 @@ mod json_schema {
     );
 
     pub const ODOMETRY: &str = concat!(
-        r#"{"title": "dsloc.Odometry", "type": "object", "additionalProperties": false,
+        r#"{"#,
+        draft!(),
+        r#" "title": "dsloc.Odometry", "type": "object", "additionalProperties": false,
 "description": "A commanded move and the odometry the wheel encoders measured over it, in the robot frame at the move's start (z forward, y left, theta CCW).",
 "required": ["step", "move", "dz_mm", "dy_mm", "dtheta_rad", "stamp_ns"], "properties": {
 "step": {"type": "integer", "minimum": 0},
-"move": {"oneOf": [
- {"type": "object", "required": ["kind", "mm"], "properties": {"kind": {"const": "translate"}, "mm": "#,
+"move": {"type": "object", "additionalProperties": false, "required": ["kind"],
+ "description": "translate: mm along z; rotate: rad CCW",
+ "properties": {"kind": {"type": "string", "enum": ["translate", "rotate"]}, "mm": "#,
         num!(),
-        r#"}},
- {"type": "object", "required": ["kind", "rad"], "properties": {"kind": {"const": "rotate"}, "rad": "#,
+        r#", "rad": "#,
         num!(),
-        r#"}}]},
+        r#"},
+ "anyOf": [
+  {"properties": {"kind": {"const": "translate"}}, "required": ["mm"], "not": {"required": ["rad"]}},
+  {"properties": {"kind": {"const": "rotate"}}, "required": ["rad"], "not": {"required": ["mm"]}}]},
 "dz_mm": "#,
         num!(),
         r#",
@@ -538,7 +582,9 @@ mod json_schema {
     );
 
     pub const POSE: &str = concat!(
-        r#"{"title": "dsloc.Pose", "type": "object", "additionalProperties": false,
+        r#"{"#,
+        draft!(),
+        r#" "title": "dsloc.Pose", "type": "object", "additionalProperties": false,
 "description": "A pose in the map frame in the robot convention: z forward, y left (mm), theta CCW (rad).",
 "required": ["stamp_ns", "z_mm", "y_mm", "theta_rad", "flags"], "properties": {
 "stamp_ns": "#,
@@ -556,5 +602,10 @@ mod json_schema {
 "flags": {"type": "integer", "minimum": 0, "maximum": 4294967295}}}"#
     );
 
-    pub const JSON: &str = r#"{"title": "dsloc.Json", "description": "Free JSON written by dsloc (e.g. each step's report); the MCAP log time is the stamp."}"#;
+    pub const JSON: &str = concat!(
+        r#"{"#,
+        draft!(),
+        r#" "title": "dsloc.Json", "type": "object", "properties": {},
+"description": "A JSON object written by dsloc (e.g. each step's report), of any members; the MCAP log time is the stamp."}"#
+    );
 }

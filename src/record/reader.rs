@@ -433,6 +433,11 @@ impl Events<'_> {
                     flags: m.flags,
                 }))
             }
+            (Kind::Fixed(Fixed::TruthPose), None) => {
+                let m: PoseMsg = self.json(&topic, data)?;
+                let pose = Pose2 { z_mm: m.z_mm, y_mm: m.y_mm, theta_rad: m.theta_rad };
+                Ok(Some(Recorded::Truth { stamp: Stamp(m.stamp_ns), pose }))
+            }
             (Kind::Json, None) => {
                 let value: serde_json::Value = self.json(&topic, data)?;
                 Ok(Some(Recorded::Json { topic, stamp: Stamp(log_time), value }))

@@ -43,6 +43,7 @@ fn write(rec: &mut Recorder, event: &Recorded) {
         Recorded::Stereo(f) => rec.stereo(f).unwrap(),
         Recorded::Odometry { step, mv, odometry } => rec.odometry(*step, mv, odometry).unwrap(),
         Recorded::Pose { stamp, pose, flags } => rec.pose(*stamp, pose, *flags).unwrap(),
+        Recorded::Truth { stamp, pose } => rec.truth(*stamp, pose).unwrap(),
         Recorded::Json { topic, stamp, value } => rec.json(topic, *stamp, value).unwrap(),
     }
 }
@@ -102,6 +103,33 @@ fn every_kind_round_trips_in_order() {
     let (events, error) = read_all(&path);
     assert!(error.is_none(), "{error:?}");
     assert_eq!(events, written);
+}
+
+#[test]
+fn truth_poses_round_trip_on_their_own_topic() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("truth.mcap");
+    let mut rec = Recorder::create(&path).unwrap();
+    let truth = Recorded::Truth { stamp: Stamp(42), pose: Pose2::new(1.0 / 3.0, -2.5, 1e-9) };
+    write(&mut rec, &truth);
+    write(&mut rec, &step_events(0)[3]);
+    rec.finish().unwrap();
+    let (events, error) = read_all(&path);
+    assert!(error.is_none(), "{error:?}");
+    assert_eq!(events, [truth, step_events(0)[3].clone()]);
+    let topics: Vec<String> = raw_messages(&path).into_iter().map(|m| m.0).collect();
+    assert_eq!(topics[0], TRUTH_POSE_TOPIC);
+    assert!(rec_refuses(TRUTH_POSE_TOPIC));
+}
+
+/// Whether [`Recorder::json`] refuses `topic`.
+fn rec_refuses(topic: &str) -> bool {
+    let dir = tempfile::tempdir().unwrap();
+    let mut rec = Recorder::create(&dir.path().join("r.mcap")).unwrap();
+    matches!(
+        rec.json(topic, Stamp(0), &serde_json::json!({})),
+        Err(RecordError::ReservedTopic { .. })
+    )
 }
 
 #[test]
@@ -432,16 +460,27 @@ fn json_refuses_the_recorders_own_topics() {
         assert!(matches!(e, RecordError::ReservedTopic { .. }), "{e:?}");
         assert!(e.to_string().contains("reserved.mcap"), "{e}");
     }
-    // Many topics, and non-object values, are fine.
+    // A value that is not an object is refused (Foxglove reads no other), and nothing written.
+    for value in [
+        serde_json::json!(1),
+        serde_json::json!([1]),
+        serde_json::json!("a"),
+        serde_json::Value::Null,
+    ] {
+        let e = rec.json("/t", Stamp(1), &value).unwrap_err();
+        assert!(matches!(&e, RecordError::Encode { topic, .. } if topic == "/t"), "{e:?}");
+        assert!(e.to_string().contains("JSON object"), "{e}");
+    }
+    // Many topics are fine.
     for i in 0..5 {
-        rec.json(&format!("/t{i}"), Stamp(i), &serde_json::json!(i)).unwrap();
+        rec.json(&format!("/t{i}"), Stamp(i), &serde_json::json!({ "i": i })).unwrap();
     }
     rec.finish().unwrap();
     let (events, error) = read_all(&path);
     assert!(error.is_none());
     assert_eq!(events.len(), 5);
     assert!(matches!(&events[4], Recorded::Json { topic, stamp: Stamp(4), value }
-        if topic == "/t4" && *value == serde_json::json!(4)));
+        if topic == "/t4" && *value == serde_json::json!({ "i": 4 })));
 }
 
 #[test]
@@ -472,6 +511,33 @@ fn the_json_schemas_are_json() {
     ] {
         let v: serde_json::Value = serde_json::from_str(schema).unwrap();
         assert!(v.get("title").is_some(), "{schema}");
+        foxglove_reads(&v, "root");
+    }
+}
+
+/// What Foxglove's JSON-schema parser (`parseJsonSchema` of @foxglove/mcap-support) maps to
+/// fields, or it refuses the channel: objects with `properties`, each property of one type it
+/// knows, `oneOf` only of numeric constants. examples/python/check_mcap.py checks the same.
+fn foxglove_reads(schema: &serde_json::Value, at: &str) {
+    assert_eq!(schema["type"], "object", "{at}: {schema}");
+    let properties = schema["properties"].as_object().unwrap_or_else(|| panic!("{at}: {schema}"));
+    for (name, p) in properties {
+        let at = format!("{at}.{name}");
+        if let Some(alternatives) = p.get("oneOf") {
+            let alternatives = alternatives.as_array().unwrap();
+            assert!(alternatives.iter().all(|a| a["const"].is_number()), "{at}: {p}");
+            continue;
+        }
+        match p["type"].as_str() {
+            Some("boolean" | "integer" | "number" | "string") => {}
+            Some("object") => foxglove_reads(p, &at),
+            Some("array") => match p["items"]["type"].as_str() {
+                Some("object") => foxglove_reads(&p["items"], &at),
+                Some("boolean" | "integer" | "number" | "string") => {}
+                _ => panic!("{at}: {p}"),
+            },
+            _ => panic!("{at}: Foxglove maps no such type: {p}"),
+        }
     }
 }
 

@@ -68,7 +68,7 @@ impl Fixed {
             Fixed::LaserFrame => json_spec(topic, LASER_FRAME_SCHEMA, json_schema::LASER_FRAME),
             Fixed::StereoFrame => json_spec(topic, STEREO_FRAME_SCHEMA, json_schema::STEREO_FRAME),
             Fixed::Odometry => json_spec(topic, ODOMETRY_SCHEMA, json_schema::ODOMETRY),
-            Fixed::PoseExact => json_spec(topic, POSE_SCHEMA, json_schema::POSE),
+            Fixed::PoseExact | Fixed::TruthPose => json_spec(topic, POSE_SCHEMA, json_schema::POSE),
             Fixed::LaserImage | Fixed::LaserImageOff | Fixed::StereoLeft | Fixed::StereoRight => {
                 foxglove_spec::<RawImage>(topic)
             }
@@ -216,8 +216,8 @@ impl Recorder {
         self.write_image(Fixed::StereoRight, frame.right_stamp, STEREO_RIGHT_FRAME, &frame.right)
     }
 
-    /// Record the move of step `step` and the odometry measured over it, on `/odometry`
-    /// (logged at the odometry's stamp).
+    /// Record the move of step `step` and the odometry measured over it, on `/odometry`,
+    /// logged now on the host's monotonic clock (the controller's stamp is on its own clock).
     pub fn odometry(&mut self, step: u64, mv: &Move, odo: &Odometry) -> Result<(), RecordError> {
         let msg = OdometryMsg {
             step,
@@ -227,7 +227,7 @@ impl Recorder {
             dtheta_rad: odo.dtheta_rad,
             stamp_ns: odo.stamp.0,
         };
-        self.write_json(Fixed::Odometry, odo.stamp, &msg)
+        self.write_json(Fixed::Odometry, dsloc_hal::clock::now(), &msg)
     }
 
     /// Record a pose of the robot in the map (mm, rad; Z forward, Y left, θ CCW) with the
@@ -263,6 +263,19 @@ impl Recorder {
         self.write_protobuf(Fixed::Tf, stamp, &msg)
     }
 
+    /// Record the simulator's true pose (world frame, mm, rad) on `/truth/pose`, stamped as
+    /// the step's frames: the ground truth a calibration fits the error models against.
+    pub fn truth(&mut self, stamp: Stamp, pose: &Pose2) -> Result<(), RecordError> {
+        let msg = PoseMsg {
+            stamp_ns: stamp.0,
+            z_mm: pose.z_mm,
+            y_mm: pose.y_mm,
+            theta_rad: pose.theta_rad,
+            flags: 0,
+        };
+        self.write_json(Fixed::TruthPose, stamp, &msg)
+    }
+
     /// Record a laser profile, points `(z_mm, y_mm)` in the robot frame (forward, left), as a
     /// `foxglove.PointCloud` on `/laser/points` in frame `base_link` (metres, x forward, y
     /// left, z = 0; `float32` fields x, y, z), for Foxglove's 3D panel. For viewing only: the
@@ -294,9 +307,11 @@ impl Recorder {
         self.write_protobuf(Fixed::LaserPoints, stamp, &msg)
     }
 
-    /// Record any JSON value on `topic`, its own channel (schema `dsloc.Json`), logged at
-    /// `stamp`: each step's report, say. Foxglove shows objects best. The topics of the
-    /// recorder itself ([`super::RESERVED_TOPICS`]) and the empty topic are refused.
+    /// Record a JSON object on `topic`, its own channel (schema `dsloc.Json`), logged at
+    /// `stamp`: each step's report, say. The topics of the recorder itself
+    /// ([`super::RESERVED_TOPICS`]) and the empty topic are refused, and so is a value that is
+    /// not an object ([`RecordError::Encode`]): Foxglove reads JSON messages with a schema only
+    /// as objects.
     pub fn json(
         &mut self,
         topic: &str,
@@ -308,6 +323,12 @@ impl Recorder {
                 path: self.path.clone(),
                 topic: topic.to_string(),
             });
+        }
+        if !value.is_object() {
+            return Err(self.encode_error(
+                topic,
+                "a dsloc.Json message must be a JSON object (Foxglove reads no other)",
+            ));
         }
         let channel = match self.json.get(topic) {
             Some(&channel) => channel,
