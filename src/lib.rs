@@ -4,11 +4,14 @@
 //! profiles and SIFT on the stereo pair, fused with Dempster–Shafer evidence combination.
 //! This library holds the daemon; `hal` (crate `dsloc-hal`) holds the devices.
 
+pub mod calibrate_errors;
 pub mod cli;
 pub mod config;
 pub mod daemon;
 pub mod dataset;
 pub mod devices;
+pub mod eval;
+pub mod experiment;
 pub mod fusion;
 pub mod heap;
 pub mod ipc;

@@ -34,22 +34,16 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // tests fail by panicking
 
+use dsloc::experiment::stats::{fit_sensor_model, step_error as error, SigmaFloors};
+use dsloc::experiment::world::WorldText;
+use dsloc::experiment::{walk as walk_route, Reading, WalkParams};
 use dsloc::fusion::{fuse, ErrorModel, Evidence, FusionMode, FusionParams, SensorModel, Source};
-use dsloc::laser::tricp::{trimmed_icp, ModelTree};
-use dsloc::laser::uncertainty::icp_uncertainty;
-use dsloc::laser::{laser_step, LaserParams, Profile};
-use dsloc::vision::{vision_step, Rectifier, StereoView, VisionParams};
-use dsloc_hal::geometry::wrap_angle;
-use dsloc_hal::sim::laser::{render_laser, LaserSimParams};
-use dsloc_hal::sim::stereo::{render_stereo, StereoSimParams};
 use dsloc_hal::sim::world::World;
-use dsloc_hal::{FrameMeta, LaserFrame, Pose2, Stamp, StereoFrame};
-use rand::SeedableRng;
-use rand_pcg::Pcg64;
+use dsloc_hal::Pose2;
 use std::time::Instant;
 
 mod support;
-use support::{lab_text, motion_of, odometry, substitute, ROUTE};
+use support::{lab_path, motion_of, ROUTE};
 
 /// Share of the current laser profile kept in the small-overlap regime (a middle window).
 const NARROW_SHARE: f64 = 0.12;
@@ -58,23 +52,6 @@ const FEW_FEATURES: f64 = 0.03;
 /// Sensor seeds of the calibration walks and of the evaluation walks.
 const CALIBRATION_SEEDS: [u64; 2] = [100, 101];
 const EVALUATION_SEEDS: [u64; 2] = [0, 1];
-/// Floors on the fitted σ: Tz and Ty mm, θ degrees.
-const MIN_SIGMA_MM: f64 = 0.2;
-const MIN_SIGMA_DEG: f64 = 0.01;
-
-/// A sensor's estimate of one move and its U.
-#[derive(Debug, Clone, Copy)]
-struct Reading {
-    motion: Pose2,
-    uncertainty: f64,
-}
-
-impl Reading {
-    /// The estimate when it is evidence (U < 1).
-    fn evidence(r: Option<Reading>) -> Option<Pose2> {
-        r.filter(|r| r.uncertainty < 1.0).map(|r| r.motion)
-    }
-}
 
 /// One route step of one walk: the truth, the odometry guess both sensors started from, and
 /// what each sensor made of it (`None`: no estimate).
@@ -91,78 +68,26 @@ struct Step {
     inliers: usize,
 }
 
-/// The middle `share` of `profile`'s points, with the corners seen in that window only.
-fn window(profile: &Profile, share: f64) -> Profile {
-    let n = profile.points.len();
-    let keep = ((n as f64 * share) as usize).clamp(1, n);
-    let from = (n - keep) / 2;
-    let mut out = profile.clone();
-    out.points = profile.points[from..from + keep].to_vec();
-    let (lo, hi) = (out.points[0], out.points[keep - 1]);
-    let bearing = |z: f64, y: f64| y.atan2(z);
-    let (b0, b1) = (bearing(lo.z_mm, lo.y_mm), bearing(hi.z_mm, hi.y_mm));
-    let (bmin, bmax) = (b0.min(b1), b0.max(b1));
-    out.corners.retain(|c| (bmin..=bmax).contains(&bearing(c.z_mm, c.y_mm)));
-    out
-}
-
-/// The lab route in `world` under sensor seed `seed`: each step seen by the laser (and, with
-/// `narrow`, again with the current profile cut to its middle) and by the stereo camera, all
-/// starting from the same odometry guess. The previous full profile is always the model.
+/// The lab route in `world` under sensor seed `seed` (the library's walk), each step seen
+/// by the laser (and, with `narrow`, again with the current profile cut to its middle) and
+/// by the stereo camera.
 fn walk(world: &World, seed: u64, narrow: bool) -> Vec<Step> {
-    let rig = dsloc_hal::sim::default_rig();
-    let (lp, vp) = (LaserParams::default(), VisionParams::default());
-    let rect = Rectifier::new(&rig.stereo, &vp.rectify).unwrap();
-    let laser_sim = LaserSimParams { seed, ..LaserSimParams::default() };
-    let stereo_sim = StereoSimParams { seed, ..StereoSimParams::default() };
-    let laser_frame = |pose: &Pose2, seq| {
-        let (on, off) = render_laser(world, &rig.laser, &laser_sim, pose, seq);
-        LaserFrame { meta: FrameMeta::default(), laser_on: on, laser_off: off }
+    let params = WalkParams {
+        moves: ROUTE.into_iter().map(motion_of).collect(),
+        seed,
+        laser_shares: if narrow { vec![NARROW_SHARE] } else { Vec::new() },
+        ..WalkParams::default()
     };
-    let stereo_frame = |pose: &Pose2, seq| {
-        let (left, right) = render_stereo(world, &rig.stereo, &stereo_sim, pose, seq).unwrap();
-        StereoFrame { meta: FrameMeta::default(), right_stamp: Stamp(0), left, right }
+    let walked = walk_route(world, &params).unwrap();
+    let step = |r: dsloc::experiment::StepRecord| Step {
+        truth: r.truth,
+        guess: r.guess,
+        laser: r.laser.and_then(|l| l.reading),
+        narrow: r.windows.first().and_then(|l| l.reading),
+        vision: r.vision.and_then(|v| v.reading),
+        inliers: r.vision.map_or(0, |v| v.inliers),
     };
-    let mut rng = Pcg64::seed_from_u64(1000 + seed);
-    let mut pose = Pose2::default();
-    let (first, _) = laser_step(None, &laser_frame(&pose, 0), &rig.laser, pose, &lp);
-    let mut model = first.and_then(|p| ModelTree::from_profile(&p, &lp.tricp).ok());
-    let (mut view, _): (Option<StereoView>, _) =
-        vision_step(None, &stereo_frame(&pose, 0), &rect, pose, &vp);
-    let mut out = Vec::new();
-    for (k, step) in ROUTE.into_iter().enumerate() {
-        let seq = k as u64 + 1;
-        let truth = motion_of(step);
-        pose = pose.compose(&truth);
-        let guess = odometry(&truth, &mut rng);
-        let frame = laser_frame(&pose, seq);
-        let (profile, ev) = laser_step(model.as_ref(), &frame, &rig.laser, guess, &lp);
-        let laser =
-            ev.estimate.ok().map(|e| Reading { motion: e.motion, uncertainty: ev.uncertainty });
-        let narrow = match (narrow, model.as_ref(), profile.as_ref()) {
-            (true, Some(m), Some(p)) => {
-                trimmed_icp(m, &window(p, NARROW_SHARE), guess, &lp.tricp).ok().map(|e| Reading {
-                    motion: e.motion,
-                    uncertainty: icp_uncertainty(&lp.uncertainty, &e),
-                })
-            }
-            _ => None,
-        };
-        model = profile.and_then(|p| ModelTree::from_profile(&p, &lp.tricp).ok());
-        let (next, ev) = vision_step(view.as_ref(), &stereo_frame(&pose, seq), &rect, guess, &vp);
-        let inliers = ev.estimate.as_ref().map_or(0, |e| e.inliers);
-        let vision =
-            ev.estimate.ok().map(|e| Reading { motion: e.motion, uncertainty: ev.uncertainty });
-        view = next;
-        out.push(Step { truth, guess, laser, narrow, vision, inliers });
-    }
-    out
-}
-
-/// estimate − truth: [Tz mm, Ty mm, θ °].
-fn error(est: &Pose2, truth: &Pose2) -> [f64; 3] {
-    let dtheta = wrap_angle(est.theta_rad - truth.theta_rad).to_degrees();
-    [est.z_mm - truth.z_mm, est.y_mm - truth.y_mm, dtheta]
+    walked.steps.into_iter().map(step).collect()
 }
 
 /// A sensor's model fitted on its evidence (U < 1) of the calibration walks, and how many
@@ -172,16 +97,7 @@ fn fit(readings: &[(Option<Reading>, Pose2)]) -> (SensorModel, usize) {
         .iter()
         .filter_map(|(r, truth)| Reading::evidence(*r).map(|m| error(&m, truth)))
         .collect();
-    let axis = |k: usize, floor| {
-        let e: Vec<f64> = errors.iter().map(|e| e[k]).collect();
-        ErrorModel::fit(&e, floor).unwrap()
-    };
-    let model = SensorModel {
-        tz_mm: axis(0, MIN_SIGMA_MM),
-        ty_mm: axis(1, MIN_SIGMA_MM),
-        theta_deg: axis(2, MIN_SIGMA_DEG),
-    };
-    (model, errors.len())
+    (fit_sensor_model(&errors, SigmaFloors::default()).unwrap(), errors.len())
 }
 
 /// The ways of estimating a step compared here.
@@ -316,10 +232,9 @@ fn describe(name: &str, m: &SensorModel, n: usize) -> String {
 #[test]
 fn fusion_is_no_worse_than_the_better_sensor_and_better_where_one_is_weak() {
     let start = Instant::now();
-    let text = lab_text();
-    let lab = World::from_toml_str(&text, "lab").unwrap();
-    let few_text = substitute(&text, "features_per_m2 = ", |n| n * FEW_FEATURES);
-    let few = World::from_toml_str(&few_text, "lab, few features").unwrap();
+    let text = WorldText::read(&lab_path()).unwrap();
+    let lab = text.world.clone();
+    let few = text.with_texture_scaled(FEW_FEATURES).unwrap();
     // Every walk, two at a time on the two cores: (world, seed, narrow).
     let jobs: Vec<(&World, u64, bool)> = CALIBRATION_SEEDS
         .iter()

@@ -6,6 +6,7 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // tests fail by panicking
 
+use dsloc::experiment::walk::profile_window;
 use dsloc::laser::profile::profile_from_frame;
 use dsloc::laser::tricp::{trimmed_icp, ModelTree};
 use dsloc::laser::uncertainty::icp_uncertainty;
@@ -172,17 +173,8 @@ fn error_and_uncertainty_rise_as_the_overlap_shrinks() {
             let model = ModelTree::from_profile(&prev, &params.tricp).unwrap();
             let guess = Pose2::new(motion.z_mm * 1.02, 8.0, motion.theta_rad + 0.015);
             for (k, share) in shares.iter().enumerate() {
-                let n = cur.points.len();
-                let keep = ((n as f64 * share) as usize).max(1);
-                let from = (n - keep) / 2;
-                let mut window = cur.clone();
-                window.points = cur.points[from..from + keep].to_vec();
-                // Corners seen in the window only.
-                let (lo, hi) = (window.points[0], window.points[keep - 1]);
-                let bearing = |z: f64, y: f64| y.atan2(z);
-                let (b0, b1) = (bearing(lo.z_mm, lo.y_mm), bearing(hi.z_mm, hi.y_mm));
-                let (bmin, bmax) = (b0.min(b1), b0.max(b1));
-                window.corners.retain(|c| (bmin..=bmax).contains(&bearing(c.z_mm, c.y_mm)));
+                // The middle of the profile, with the corners seen in it only.
+                let window = profile_window(&cur, *share);
                 let (err, u) = match trimmed_icp(&model, &window, guess, &params.tricp) {
                     Ok(est) => (
                         (est.motion.z_mm - motion.z_mm).abs()

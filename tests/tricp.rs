@@ -156,3 +156,29 @@ fn trimming_beats_plain_icp_on_partial_overlap() {
         assert!(r1 <= r2 / 3.0, "keep {keep}: TrICP {r1}° vs ICP {r2}°");
     }
 }
+
+/// Two Intel scans on which the trim alternates between two sets of pairs for ever (each
+/// giving back the other's pose): the iteration stops on the cycle, converged, at one of its
+/// two poses, instead of running to the cap and being thrown away.
+#[test]
+fn a_limit_cycle_of_the_trim_ends_the_iteration() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let log =
+        dsloc::dataset::carmen::CarmenLog::open(&root.join("tests/data/intel-cycle.log")).unwrap();
+    let config = dsloc::config::Config::load(&root.join("config/intel.toml")).unwrap();
+    let params = &config.laser.tricp;
+    let [model, data] = [&log.scans[0], &log.scans[1]].map(|s| s.profile(80.0));
+    let tree = ModelTree::new(&model.points, params).unwrap();
+    let guess = Pose2::new(590.372, 268.328, 0.424_045);
+    let est = trimmed_icp(&tree, &data, guess, params).unwrap();
+    assert!(est.converged, "{est:?}");
+    assert!(est.iterations < params.max_iterations, "{est:?}");
+    // The two poses of the cycle (seen by tracing the iterates): 0.1 mm and 0.0015° apart.
+    let on_cycle =
+        [(499.209, 308.934, 29.283_64), (499.308, 308.867, 29.285_10)].iter().any(|&(z, y, th)| {
+            (est.motion.z_mm - z).abs() < 0.01
+                && (est.motion.y_mm - y).abs() < 0.01
+                && (est.motion.theta_rad.to_degrees() - th).abs() < 1e-4
+        });
+    assert!(on_cycle, "{:?}", est.motion);
+}

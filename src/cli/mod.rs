@@ -1,15 +1,20 @@
 //! The command line: `dsloc <command>`. Errors end here, as one readable message and a
 //! non-zero exit code.
 
+mod calibrate_errors;
 mod check_config;
 mod echo;
+mod eval_rpe;
+mod experiment;
 mod goal;
+mod pairs;
 mod probe;
 mod render;
 mod replay;
 mod route;
-mod route_maps;
 mod run;
+mod scanmatch;
+mod sim_pairs;
 mod vision;
 
 use clap::{Parser, Subcommand};
@@ -37,6 +42,12 @@ enum Command {
     /// Re-run the localization of a recording (`dsloc run --record`) offline; check that the
     /// poses equal the recorded ones bit for bit.
     Replay(replay::ReplayArgs),
+    /// The paper's experiments on the simulator (Figs. 5, 6, 7, 9): a CSV, a PNG plot and a
+    /// summary table each.
+    Experiment(experiment::ExperimentArgs),
+    /// Fit the fusion's error models and the U tables (paper, Steps 3–4) from simulator trials
+    /// or a recording with ground truth; write them as a configuration fragment.
+    CalibrateErrors(calibrate_errors::CalibrateErrorsArgs),
     /// List the V4L2 capture devices (with their formats) and the serial ports of this machine.
     Probe,
     /// The simulated robot.
@@ -51,6 +62,12 @@ enum Command {
     },
     /// Send the robot a goal on `dsloc/goal` (or cancel every goal); the daemon must be running.
     Goal(goal::GoalArgs),
+    /// Scan-to-scan odometry with TrICP (or plain ICP) on a CARMEN 2-D laser log, from the
+    /// odometry's guesses; writes the trajectory as TUM.
+    Scanmatch(scanmatch::ScanmatchArgs),
+    /// The relative pose error of a TUM trajectory against a reference (TUM or CARMEN log)
+    /// over pairs one step-wise move apart.
+    EvalRpe(eval_rpe::EvalRpeArgs),
     /// The vision path on recorded data.
     Vision {
         #[command(subcommand)]
@@ -84,6 +101,9 @@ enum SimCommand {
     /// Drive the simulated robot along step-wise moves, run the laser path after each and
     /// print its error against the ground truth.
     Route(route::RouteArgs),
+    /// Drive the simulated robot along the route and write each pair of consecutive laser
+    /// profiles with the odometry's guess, TrICP's estimate and the truth (JSON lines).
+    Pairs(sim_pairs::SimPairsArgs),
 }
 
 /// Parse the arguments, run the command, report failure on stderr.
@@ -97,15 +117,20 @@ pub fn main() -> ExitCode {
         Command::CheckConfig { config } => check_config::run(&config),
         Command::Run(args) => run::run(&args),
         Command::Replay(args) => replay::run(&args),
+        Command::Experiment(args) => experiment::run(&args),
+        Command::CalibrateErrors(args) => calibrate_errors::run(&args),
         Command::Probe => probe::run(),
         Command::Sim { command: SimCommand::Render(args) } => render::run(&args),
         Command::Sim { command: SimCommand::Route(args) } => route::run(&args),
+        Command::Sim { command: SimCommand::Pairs(args) } => sim_pairs::run(&args),
         Command::Vision { command: VisionCommand::Euroc(args) } => vision::run(&args),
         Command::Echo { command: EchoCommand::Pose(args) } => echo::pose(&args),
         Command::Echo { command: EchoCommand::Step(args) } => echo::step(&args),
         Command::Echo { command: EchoCommand::Status(args) } => echo::status(&args),
         Command::Echo { command: EchoCommand::Goal(args) } => echo::goal(&args),
         Command::Goal(args) => goal::run(&args),
+        Command::Scanmatch(args) => scanmatch::run(&args),
+        Command::EvalRpe(args) => eval_rpe::run(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -3,9 +3,11 @@
 //! controller's pty), run the laser and the vision paths after every move, and compare their
 //! estimates with the ground truth.
 
-use super::route_maps::{FusedStep, RouteMaps};
 use crate::config::{Backend, Config};
 use crate::devices;
+use crate::experiment::route::{parse_route, LAB_ROUTE};
+use crate::experiment::route_maps::{FusedStep, MoveSeen, RouteMaps};
+use crate::experiment::Reading;
 use crate::laser::laser_step;
 use crate::laser::tricp::ModelTree;
 use crate::vision::{vision_step, Rectifier};
@@ -21,10 +23,7 @@ pub(super) struct RouteArgs {
     #[arg(long, default_value = "config/dsloc.toml")]
     config: PathBuf,
     /// Moves, comma-separated: T<mm> translates, R<deg> rotates (counter-clockwise positive).
-    #[arg(
-        long,
-        default_value = "T700,T500,R20,R40,R30,T600,T400,R30,R30,R30,T500,T700,R20,R40,R30,T400,T600,R30,R30,R30"
-    )]
+    #[arg(long, default_value = LAB_ROUTE)]
     moves: String,
     /// Run the simulated base this many times faster than real time.
     #[arg(long, default_value_t = 1.0)]
@@ -34,26 +33,8 @@ pub(super) struct RouteArgs {
     maps: PathBuf,
 }
 
-fn parse_moves(s: &str) -> anyhow::Result<Vec<Move>> {
-    s.split(',')
-        .map(|m| {
-            let m = m.trim();
-            let value = |rest: &str| {
-                rest.parse::<f64>().ok().filter(|v| v.is_finite()).with_context(|| {
-                    format!("move {m:?}: expected T<mm> or R<degrees>, e.g. T500 or R-30")
-                })
-            };
-            match m.split_at_checked(1) {
-                Some(("T", rest)) => Ok(Move::Translate { mm: value(rest)? }),
-                Some(("R", rest)) => Ok(Move::Rotate { rad: value(rest)?.to_radians() }),
-                _ => bail!("move {m:?}: expected T<mm> or R<degrees>, e.g. T500 or R-30"),
-            }
-        })
-        .collect()
-}
-
 pub(super) fn run(args: &RouteArgs) -> anyhow::Result<()> {
-    let moves = parse_moves(&args.moves)?;
+    let moves = parse_route(&args.moves)?;
     if !(args.speedup.is_finite() && args.speedup > 0.0) {
         bail!("--speedup must be a positive number");
     }
@@ -114,15 +95,23 @@ pub(super) fn run(args: &RouteArgs) -> anyhow::Result<()> {
             }
             Err(e) => format!("{:<42}", short(&e.to_string())),
         };
-        let fused = maps.step(
-            guess,
-            truth.get(),
-            &laser,
-            &vision,
-            profile.as_ref(),
-            view.as_ref(),
-            &config.fusion,
-        );
+        let seen = MoveSeen {
+            odometry: guess,
+            truth: truth.get(),
+            laser: laser
+                .estimate
+                .as_ref()
+                .ok()
+                .map(|e| Reading { motion: e.motion, uncertainty: laser.uncertainty }),
+            vision: vision
+                .estimate
+                .as_ref()
+                .ok()
+                .map(|e| Reading { motion: e.motion, uncertainty: vision.uncertainty }),
+            profile: profile.as_ref(),
+            view: view.as_ref(),
+        };
+        let fused = maps.step(&seen, &config.fusion);
         let fused_cell = match fused {
             FusedStep::Fused(m) => fused_errors.cell(&m, &moved),
             FusedStep::Failed(why) => short(&why),
@@ -139,7 +128,8 @@ pub(super) fn run(args: &RouteArgs) -> anyhow::Result<()> {
     laser_errors.summary("TrICP", moves.len());
     vision_errors.summary("SIFT", moves.len());
     fused_errors.summary("fusion", moves.len());
-    for (name, mm, deg) in maps.drift() {
+    for d in maps.drift() {
+        let (name, mm, deg) = (d.method.title(), d.position_mm, d.heading_deg);
         println!("drift at the end, {name}: {mm:.1} mm, {deg:.2}°");
     }
     maps.write(&args.maps)?;

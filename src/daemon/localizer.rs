@@ -263,6 +263,12 @@ impl Localizer {
         self.started = false;
     }
 
+    /// Whether the previous views are set: false before the first accepted step and after a
+    /// re-anchoring, when a step only takes the views and estimates no move.
+    pub fn started(&self) -> bool {
+        self.started
+    }
+
     /// The pose in the map frame (mm, rad) and its covariance (mm², rad²).
     pub fn pose(&self) -> (Pose2, Matrix3<f64>) {
         (self.pose, self.covariance)
@@ -303,9 +309,19 @@ pub fn step_evidence(
     odometry: Pose2,
     params: &FusionParams,
 ) -> StepEvidence {
-    let mut out = StepEvidence::default();
     let laser_motion = laser.estimate.as_ref().ok().map(|e| (e.motion, laser.uncertainty));
     let vision_motion = vision.estimate.as_ref().ok().map(|e| (e.motion, vision.uncertainty));
+    gated_evidence(laser_motion, vision_motion, odometry, params)
+}
+
+/// [`step_evidence`] from each sensor's estimate and U, where it has an estimate.
+pub fn gated_evidence(
+    laser_motion: Option<(Pose2, f64)>,
+    vision_motion: Option<(Pose2, f64)>,
+    odometry: Pose2,
+    params: &FusionParams,
+) -> StepEvidence {
+    let mut out = StepEvidence::default();
     for (source, motion) in [(Source::Laser, laser_motion), (Source::Vision, vision_motion)] {
         let Some((motion, uncertainty)) = motion.filter(|(_, u)| *u < 1.0) else { continue };
         match gate(&motion, &odometry, params) {

@@ -11,7 +11,7 @@ mod run;
 mod supervisor;
 
 pub use capture::CaptureStartError;
-pub use localizer::{step_evidence, Frames, Localized, Localizer, StepEvidence};
+pub use localizer::{gated_evidence, step_evidence, Frames, Localized, Localizer, StepEvidence};
 pub use mission::{Goal, Mission, Next};
 pub use params::{parse_move, DaemonParams, RouteParams, Waypoint};
 pub use replay::{

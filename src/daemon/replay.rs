@@ -22,6 +22,12 @@ pub struct ReplayedStep<'a> {
     pub pose: Pose2,
     /// The pose the daemon recorded for the step, when the recording has it.
     pub recorded: Option<Pose2>,
+    /// The simulator's true pose at the step (`/truth/pose`), when the recording has it; the
+    /// localization never sees it.
+    pub truth: Option<Pose2>,
+    /// The step only took the first views (at the start, or after a re-anchoring): no move
+    /// was estimated.
+    pub first_view: bool,
 }
 
 impl ReplayedStep<'_> {
@@ -83,8 +89,9 @@ pub fn replay(
     let path = recording.path().display().to_string();
     let mut localizer = Localizer::new(config)?;
     let (mut laser, mut stereo): (Option<LaserFrame>, Option<StereoFrame>) = (None, None);
+    let mut truth: Option<Pose2> = None;
     // A step's pose follows its report; the check waits for it.
-    let mut pending: Option<(u64, Pose2, Localized)> = None;
+    let mut pending: Option<Pending> = None;
     let mut summary = Summary::default();
     for event in recording.events() {
         let event = match event {
@@ -99,9 +106,10 @@ pub fn replay(
             Recorded::Laser(f) => laser = Some(f),
             Recorded::Stereo(f) => stereo = Some(f),
             Recorded::Odometry { odometry, .. } => localizer.moved(&odometry),
+            Recorded::Truth { pose, .. } => truth = Some(pose),
             Recorded::Json { topic, value, .. } if topic == STEP_TOPIC => {
-                if let Some((step, pose, localized)) = pending.take() {
-                    summary.finish(step, pose, None, &localized, &mut each);
+                if let Some(p) = pending.take() {
+                    summary.finish(p, None, &mut each);
                 }
                 let step = value["step"].as_u64().ok_or_else(|| ReplayError::Malformed {
                     path: path.clone(),
@@ -119,30 +127,31 @@ pub fn replay(
                         .take()
                         .ok_or_else(|| missing("stereo_frame_error", "stereo pair")),
                 };
+                let first_view = !localizer.started();
                 let localized = localizer.localize(&frames);
                 let pose = if localized.accepted.is_ok() {
                     localizer.pose().0
                 } else {
                     localizer.dead_reckoning()
                 };
-                pending = Some((step, pose, localized));
+                pending = Some(Pending { step, pose, localized, truth: truth.take(), first_view });
             }
             Recorded::Pose { pose: recorded, .. } => {
-                if let Some((step, pose, localized)) = pending.take() {
-                    summary.finish(step, pose, Some(recorded), &localized, &mut each);
+                if let Some(p) = pending.take() {
+                    summary.finish(p, Some(recorded), &mut each);
                 }
             }
             Recorded::Json { topic, .. } if topic == REANCHOR_TOPIC => {
-                if let Some((step, pose, localized)) = pending.take() {
-                    summary.finish(step, pose, None, &localized, &mut each);
+                if let Some(p) = pending.take() {
+                    summary.finish(p, None, &mut each);
                 }
                 localizer.reanchor();
             }
             Recorded::Json { .. } => {}
         }
     }
-    if let Some((step, pose, localized)) = pending.take() {
-        summary.finish(step, pose, None, &localized, &mut each);
+    if let Some(p) = pending.take() {
+        summary.finish(p, None, &mut each);
     }
     Ok(ReplaySummary {
         steps: summary.steps,
@@ -152,6 +161,15 @@ pub fn replay(
         truncated: summary.truncated,
         localizer,
     })
+}
+
+/// A replayed step waiting for its recorded pose.
+struct Pending {
+    step: u64,
+    pose: Pose2,
+    localized: Localized,
+    truth: Option<Pose2>,
+    first_view: bool,
 }
 
 #[derive(Default)]
@@ -166,13 +184,12 @@ struct Summary {
 impl Summary {
     fn finish(
         &mut self,
-        step: u64,
-        pose: Pose2,
+        p: Pending,
         recorded: Option<Pose2>,
-        localized: &Localized,
         each: &mut impl FnMut(&ReplayedStep<'_>),
     ) {
-        let s = ReplayedStep { step, localized, pose, recorded };
+        let Pending { step, pose, localized, truth, first_view } = p;
+        let s = ReplayedStep { step, localized: &localized, pose, recorded, truth, first_view };
         self.steps += 1;
         self.accepted += u64::from(localized.accepted.is_ok());
         match recorded {

@@ -169,8 +169,9 @@ struct Daemon<'a> {
     mission: Mission,
     recorder: Option<Recorder>,
     health: Arc<Health>,
-    /// The ground truth stays in the simulator; kept alive while the loop runs.
-    _sim: Option<devices::SimRobot>,
+    /// The simulator, kept alive while the loop runs; its ground truth is recorded each step
+    /// (`/truth/pose`) for calibration, and never seen by the localization.
+    sim: Option<devices::SimRobot>,
     step: u64,
     poses: u64,
     faults: u64,
@@ -214,7 +215,7 @@ impl<'a> Daemon<'a> {
             mission: Mission::from_route(&config.daemon.route),
             recorder,
             health: Health::new(),
-            _sim: sim,
+            sim,
             step: 0,
             poses: 0,
             faults: 0,
@@ -475,6 +476,9 @@ impl<'a> Daemon<'a> {
             }
             if let Ok(f) = &frames.stereo {
                 rec.stereo(f)?;
+            }
+            if let Some(sim) = &self.sim {
+                rec.truth(stamp, &sim.truth.get())?;
             }
             let refusal = localized.accepted.as_ref().err().map(|r| r.to_string());
             let mut value = step_json(&report, attempt, refusal);

@@ -23,6 +23,10 @@ use super::Profile;
 
 /// The alignment has settled when a step moves no data point by more than this, mm.
 const STEP_TOLERANCE_MM: f64 = 0.01;
+/// How many past iterates a limit cycle is looked for among. The trim can alternate between
+/// two or three sets of pairs for ever, each giving back the other's pose exactly (seen on
+/// real scans); the iteration is then as settled as it gets.
+const CYCLE_MEMORY: usize = 4;
 
 /// Parameters of the trimmed ICP (`[laser.tricp]` in the configuration).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -207,6 +211,12 @@ pub fn trimmed_icp(
     let mut iterations = 0;
     let mut step = solve::Step::default();
     let gate = params.max_correspondence_mm;
+    // How far apart two poses put the data: the farthest point's displacement, bounded.
+    let apart = |a: &Pose2, b: &Pose2| {
+        (a.z_mm - b.z_mm).hypot(a.y_mm - b.y_mm)
+            + reach * wrap_angle(a.theta_rad - b.theta_rad).abs()
+    };
+    let mut recent: std::collections::VecDeque<(Pose2, f64)> = Default::default();
     while iterations < params.max_iterations.max(1) {
         iterations += 1;
         step = work.correspond(model, &pts, motion, gate, params)?;
@@ -217,14 +227,26 @@ pub fn trimmed_icp(
         }
         prev_e = step.mse;
         let next = work.fit(model, &pts, motion, params.point_to_line).unwrap_or(motion);
-        let moved = (next.z_mm - motion.z_mm).hypot(next.y_mm - motion.y_mm)
-            + reach * wrap_angle(next.theta_rad - motion.theta_rad).abs();
-        motion = next;
+        let moved = apart(&next, &motion);
+        recent.push_back((motion, objective(&step, pts.len(), params.lambda)));
+        if recent.len() > CYCLE_MEMORY {
+            recent.pop_front();
+        }
         if moved < STEP_TOLERANCE_MM {
             // The pairs would not change: they are the last step's.
+            motion = next;
             converged = true;
             break;
         }
+        if let Some(start) = recent.iter().position(|(m, _)| apart(m, &next) < STEP_TOLERANCE_MM) {
+            // A limit cycle: keep its pose of least trimmed objective, with its pairs.
+            let best = recent.range(start..).min_by(|a, b| a.1.total_cmp(&b.1)).map(|c| c.0);
+            motion = best.unwrap_or(motion);
+            step = work.correspond(model, &pts, motion, gate, params)?;
+            converged = true;
+            break;
+        }
+        motion = next;
     }
     let kept = work.kept_indices();
     let overlap_length_mm = solve::overlap_length(&pts, &kept, params.overlap_gap_mm);
@@ -243,4 +265,10 @@ pub fn trimmed_icp(
     };
     tracing::debug!(?est, "trimmed ICP");
     Ok(est)
+}
+
+/// TrICP's objective ψ = e / ξ^(1+λ) of one correspondence step (ξ = kept / data points).
+fn objective(step: &solve::Step, points: usize, lambda: f64) -> f64 {
+    let xi = step.kept as f64 / points.max(1) as f64;
+    step.mse / xi.max(f64::MIN_POSITIVE).powf(1.0 + lambda)
 }

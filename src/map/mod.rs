@@ -13,6 +13,7 @@ mod ply;
 
 pub use feature_map::{descriptor_distance, FeatureMap, FeatureUpdate, MapFeature};
 pub use laser_map::{LaserMap, LaserPoint};
+pub(crate) use picture::font_available;
 pub use picture::{write_picture, Panel, PictureStyle};
 
 use dsloc_hal::problems::Problems;

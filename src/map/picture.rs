@@ -94,7 +94,7 @@ const FONT_FILES: [&str; 6] = [
 ];
 
 /// Whether a font is registered for "sans-serif"; looked for once per process.
-fn font_available() -> bool {
+pub(crate) fn font_available() -> bool {
     static FOUND: OnceLock<bool> = OnceLock::new();
     *FOUND.get_or_init(|| {
         let found = FONT_FILES.iter().any(|file| {
@@ -104,7 +104,7 @@ fn font_available() -> bool {
             plotters::style::register_font("sans-serif", FontStyle::Normal, bytes).is_ok()
         });
         if !found {
-            tracing::warn!("no TrueType font found (fonts-dejavu-core): map pictures have no text");
+            tracing::warn!("no TrueType font found (fonts-dejavu-core): pictures have no text");
         }
         found
     })

@@ -40,12 +40,7 @@ pub fn motion_of(step: (char, f64)) -> Pose2 {
 
 /// Odometry of `motion` as a slipping base reports it: 3 % of the distance per axis, 1.5°.
 pub fn odometry(motion: &Pose2, rng: &mut impl Rng) -> Pose2 {
-    let dist = motion.z_mm.abs().max(100.0);
-    Pose2::new(
-        motion.z_mm + rng.random_range(-0.03..0.03) * dist,
-        motion.y_mm + rng.random_range(-0.03..0.03) * dist,
-        motion.theta_rad + rng.random_range(-1.5f64..1.5).to_radians(),
-    )
+    dsloc::experiment::route::OdometryNoise::default().guess(motion, rng)
 }
 
 pub fn lab_path() -> PathBuf {
@@ -75,10 +70,5 @@ pub fn substitute(text: &str, key: &str, f: impl Fn(f64) -> f64) -> String {
 
 /// The `q` quantile (nearest rank) of `v`; NaN when empty.
 pub fn quantile(v: &[f64], q: f64) -> f64 {
-    if v.is_empty() {
-        return f64::NAN;
-    }
-    let mut v = v.to_vec();
-    v.sort_by(f64::total_cmp);
-    v[((v.len() - 1) as f64 * q).round() as usize]
+    dsloc::experiment::stats::quantile(v, q)
 }

@@ -1,0 +1,98 @@
+//! The TUM RGB-D trajectory format: one pose a line, `t x y z qx qy qz qw` (seconds, metres,
+//! unit quaternion), `#` comments. dsloc's trajectories are planar: written with z = 0 and a
+//! yaw-only quaternion; read as x, y and the yaw of the quaternion (z and tilt are ignored).
+
+use dsloc_hal::Pose2;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+/// A pose with its timestamp.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StampedPose {
+    /// Seconds.
+    pub t: f64,
+    /// mm and radians (TUM x = Z, y = Y).
+    pub pose: Pose2,
+}
+
+/// Why a TUM file could not be read or written.
+#[derive(Debug, thiserror::Error)]
+pub enum TumError {
+    /// The file cannot be read or written.
+    #[error("{}: {source}", path.display())]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// What the operating system said.
+        source: std::io::Error,
+    },
+    /// A line is not 8 finite numbers with a non-zero quaternion.
+    #[error("{}:{line}: {message}", path.display())]
+    Line {
+        /// The file.
+        path: PathBuf,
+        /// 1-based line.
+        line: usize,
+        /// What is wrong.
+        message: String,
+    },
+}
+
+/// Parse the text of a TUM file; `path` names it in errors.
+pub fn parse_tum(text: &str, path: &Path) -> Result<Vec<StampedPose>, TumError> {
+    let mut out = Vec::new();
+    for (i, raw) in text.lines().enumerate() {
+        let t = raw.trim();
+        if t.is_empty() || t.starts_with('#') {
+            continue;
+        }
+        let bad = |message: String| TumError::Line { path: path.into(), line: i + 1, message };
+        let fields: Vec<&str> = t.split_whitespace().collect();
+        if fields.len() != 8 {
+            return Err(bad(format!(
+                "expected 8 fields (t x y z qx qy qz qw), found {}",
+                fields.len()
+            )));
+        }
+        let mut v = [0.0; 8];
+        for (k, (slot, f)) in v.iter_mut().zip(&fields).enumerate() {
+            *slot = match f.parse::<f64>() {
+                Ok(x) if x.is_finite() => x,
+                _ => return Err(bad(format!("field {}: expected a number, found {f:?}", k + 1))),
+            };
+        }
+        let [t, x, y, _z, qx, qy, qz, qw] = v;
+        let norm = (qx * qx + qy * qy + qz * qz + qw * qw).sqrt();
+        if norm < 1e-6 {
+            return Err(bad("zero quaternion".into()));
+        }
+        let [qx, qy, qz, qw] = [qx / norm, qy / norm, qz / norm, qw / norm];
+        let yaw = (2.0 * (qw * qz + qx * qy)).atan2(1.0 - 2.0 * (qy * qy + qz * qz));
+        out.push(StampedPose { t, pose: Pose2::new(x * 1000.0, y * 1000.0, yaw) });
+    }
+    Ok(out)
+}
+
+/// Read a TUM file.
+pub fn read_tum(path: &Path) -> Result<Vec<StampedPose>, TumError> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|source| TumError::Io { path: path.into(), source })?;
+    parse_tum(&text, path)
+}
+
+/// The poses as TUM text, with a header comment.
+pub fn format_tum(poses: &[StampedPose]) -> String {
+    let mut s = String::from("# timestamp x y z qx qy qz qw\n");
+    for p in poses {
+        let (qz, qw) = (0.5 * p.pose.theta_rad).sin_cos();
+        let (x, y) = (p.pose.z_mm / 1000.0, p.pose.y_mm / 1000.0);
+        let _ = writeln!(s, "{:.6} {x:.6} {y:.6} 0 0 0 {qz:.9} {qw:.9}", p.t);
+    }
+    s
+}
+
+/// Write the poses to a TUM file.
+pub fn write_tum(path: &Path, poses: &[StampedPose]) -> Result<(), TumError> {
+    std::fs::write(path, format_tum(poses))
+        .map_err(|source| TumError::Io { path: path.into(), source })
+}

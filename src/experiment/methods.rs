@@ -1,0 +1,95 @@
+//! The ways of estimating a move that the experiments compare: each sensor alone (its
+//! evidence, U < 1) and their Dempster–Shafer fusion as the daemon runs it (validation gate
+//! around the odometry, then Dempster's rule). A method without an estimate leaves the robot
+//! on its odometry.
+
+use super::walk::{Reading, StepRecord};
+use crate::daemon::gated_evidence;
+use crate::fusion::{fuse, FusionParams};
+use dsloc_hal::Pose2;
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Method {
+    Tricp,
+    Sift,
+    Fusion,
+}
+
+impl Method {
+    /// The name in CSV files.
+    pub fn key(self) -> &'static str {
+        match self {
+            Method::Tricp => "tricp",
+            Method::Sift => "sift",
+            Method::Fusion => "fusion",
+        }
+    }
+
+    /// The name in tables and plots.
+    pub fn title(self) -> &'static str {
+        match self {
+            Method::Tricp => "TrICP only",
+            Method::Sift => "SIFT only",
+            Method::Fusion => "fusion",
+        }
+    }
+}
+
+/// A method's result for one move.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MethodEstimate {
+    /// `None`: no evidence, the robot moves on the odometry.
+    pub motion: Option<Pose2>,
+    /// The sensor's U, or the fused mass left on the whole frame Θ (Tz line); 1 for none.
+    pub uncertainty: f64,
+}
+
+impl MethodEstimate {
+    const NONE: MethodEstimate = MethodEstimate { motion: None, uncertainty: 1.0 };
+
+    /// The motion the robot moves on.
+    pub fn used(&self, odometry: Pose2) -> Pose2 {
+        self.motion.unwrap_or(odometry)
+    }
+}
+
+/// One sensor's reading as a method's estimate.
+pub fn single(reading: Option<Reading>) -> MethodEstimate {
+    match reading {
+        Some(r) if r.uncertainty < 1.0 => {
+            MethodEstimate { motion: Some(r.motion), uncertainty: r.uncertainty }
+        }
+        _ => MethodEstimate::NONE,
+    }
+}
+
+/// The fusion of the two readings of a move whose odometry is `odometry`.
+pub fn fused(
+    laser: Option<Reading>,
+    vision: Option<Reading>,
+    odometry: Pose2,
+    params: &FusionParams,
+) -> MethodEstimate {
+    let pair = |r: Option<Reading>| r.map(|r| (r.motion, r.uncertainty));
+    let evidence = gated_evidence(pair(laser), pair(vision), odometry, params).evidence;
+    match fuse(&evidence, params) {
+        Ok(f) => MethodEstimate { motion: Some(f.motion), uncertainty: f.tz.frame_mass },
+        Err(_) => MethodEstimate::NONE,
+    }
+}
+
+/// `method` on `step`, with `laser` standing for the laser's reading (the full profile's or
+/// a window's).
+pub fn estimate(
+    method: Method,
+    step: &StepRecord,
+    laser: Option<Reading>,
+    params: &FusionParams,
+) -> MethodEstimate {
+    let vision = step.vision.and_then(|v| v.reading);
+    match method {
+        Method::Tricp => single(laser),
+        Method::Sift => single(vision),
+        Method::Fusion => fused(laser, vision, step.guess, params),
+    }
+}
