@@ -1,7 +1,8 @@
 //! Pose delivery over shared memory: a publisher sends `dsloc/pose` samples stamped with
 //! CLOCK_MONOTONIC, a subscriber in a second process (this binary again) receives them and
-//! measures the delay; the publisher also times its own `publish` call, which on this machine is
-//! nearly all of the delay. `cargo bench --bench pose_latency`.
+//! measures the delay. The publisher also times its own `publish` call: the write and send the
+//! delay includes, then the loan of the next sample, which comes after the subscriber could
+//! have the pose. `cargo bench --bench pose_latency`.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use dsloc::ipc::{Ipc, PoseStamped};
@@ -76,7 +77,7 @@ fn main() {
     publish_us.sort_by(f64::total_cmp);
     let q = |x: f64| publish_us[((publish_us.len() - 1) as f64 * x).round() as usize];
     println!(
-        "of which the publish call µs: median {:.2}, p90 {:.2}, p99 {:.2}, p99.9 {:.2}, max {:.2}",
+        "the publish call (send, then the next loan) µs: median {:.2}, p90 {:.2}, p99 {:.2}, p99.9 {:.2}, max {:.2}",
         q(0.5),
         q(0.9),
         q(0.99),
