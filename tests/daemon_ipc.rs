@@ -5,6 +5,9 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
+#[path = "support/pyvenv.rs"]
+mod pyvenv;
+
 use std::collections::HashMap;
 use std::io::{BufRead, BufReader, Read};
 use std::path::{Path, PathBuf};
@@ -218,23 +221,13 @@ fn echo(what: &str, prefix: &str, extra: &[&str]) -> Proc {
     Proc::spawn(&format!("dsloc echo {what}"), cmd)
 }
 
-/// The interpreter of `make pyvenv`, with the iceoryx2 package: missing is a failure.
+/// The interpreter of `make pyvenv`, with the iceoryx2 package of the crate's version.
 fn pyvenv_python() -> PathBuf {
-    let python = repo().join("target/pyvenv/bin/python");
-    assert!(
-        python.exists(),
-        "{} is missing: run `make pyvenv` (a venv with the iceoryx2 Python package)",
-        python.display()
-    );
+    let python = pyvenv::python("iceoryx2", "the iceoryx2 Python package");
     let check = Command::new(&python)
-        .args(["-c", "import iceoryx2, importlib.metadata as m; print(m.version('iceoryx2'))"])
+        .args(["-c", "import importlib.metadata as m; print(m.version('iceoryx2'))"])
         .output()
         .unwrap();
-    assert!(
-        check.status.success(),
-        "the iceoryx2 Python package is missing from target/pyvenv: run `make pyvenv`\n{}",
-        String::from_utf8_lossy(&check.stderr)
-    );
     let version = String::from_utf8_lossy(&check.stdout).trim().to_string();
     assert!(
         version.starts_with("0.10."),

@@ -7,6 +7,9 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
+#[path = "support/pyvenv.rs"]
+mod pyvenv;
+
 use foxglove::messages::RawImage;
 use foxglove::Encode;
 use std::collections::BTreeMap;
@@ -24,23 +27,10 @@ fn repo() -> PathBuf {
 
 /// The interpreter of `make pyvenv`, with the checker's packages: missing is a failure.
 fn pyvenv_python() -> PathBuf {
-    let python = repo().join("target/pyvenv/bin/python");
-    assert!(
-        python.exists(),
-        "{} is missing: run `make pyvenv` (a venv with the mcap, mcap-protobuf-support and \
-         jsonschema Python packages)",
-        python.display()
-    );
-    let check = Command::new(&python)
-        .args(["-c", "import mcap, mcap_protobuf, jsonschema"])
-        .output()
-        .unwrap();
-    assert!(
-        check.status.success(),
-        "the MCAP checker's packages are missing from target/pyvenv: run `make pyvenv`\n{}",
-        String::from_utf8_lossy(&check.stderr)
-    );
-    python
+    pyvenv::python(
+        "mcap, mcap_protobuf, jsonschema",
+        "the mcap, mcap-protobuf-support and jsonschema packages",
+    )
 }
 
 /// examples/python/check_mcap.py on `file`.
