@@ -15,9 +15,11 @@ pub fn keep_freed_memory() -> bool {
             (libc::M_MMAP_THRESHOLD, 1 << 30), // blocks up to 1 GiB come from the heap
             (libc::M_TRIM_THRESHOLD, i32::MAX), // never give the top of the heap back
             (libc::M_TOP_PAD, 64 << 20),       // grow the heap in 64 MiB steps
-            // Few arenas: every thread that ever ran SIFT would otherwise keep an arena holding
-            // its peak (never trimmed, per the above), and the resident memory would grow with
-            // the threads the loop has used.
+            // One arena. The loop's threads are scoped to a step, so a SIFT thread lands on a
+            // different arena from step to step, and each untrimmed arena grows to hold the
+            // peak of both images: with two arenas the soak held 245 MiB after 50 steps, with
+            // one 167 MiB (the two pyramids once), at the same step time. SIFT makes few,
+            // large allocations, so the shared lock costs nothing measurable.
             (libc::M_ARENA_MAX, 1),
         ];
         settings.iter().all(|&(param, value)| {

@@ -60,7 +60,8 @@ pub fn trial_samples(plan: &TrialPlan) -> Result<Samples, CalibrateError> {
         .iter()
         .map(|&f| plan.world.with_texture_scaled(f))
         .collect::<Result<Vec<_>, _>>()?;
-    let seeds: Vec<u64> = (0..plan.trials as u64).map(|k| plan.first_seed + k).collect();
+    let seeds: Vec<u64> =
+        (0..plan.trials as u64).map(|k| plan.first_seed.wrapping_add(k)).collect();
     let jobs: Vec<Job> = seeds
         .iter()
         .flat_map(|&seed| {

@@ -53,6 +53,13 @@ pub(super) fn run(args: &EvalRpeArgs) -> anyhow::Result<()> {
     let estimate = read_tum(&args.estimate)?;
     let a = associate(&reference, &estimate, args.max_time_diff_s);
     let r = relative_pose_error(&a.reference, &a.estimate, &sel);
+    anyhow::ensure!(
+        r.pairs > 0,
+        "{}: no pair of the {} poses matched to {} is within the travel limits",
+        args.estimate.display(),
+        a.reference.len(),
+        args.reference.display()
+    );
     if args.json {
         println!("{}", report_json(&r, a.reference.len(), estimate.len(), reference.len()));
         return Ok(());
@@ -78,7 +85,6 @@ pub(super) fn run(args: &EvalRpeArgs) -> anyhow::Result<()> {
     println!("error              count      mean    median      rmse       p90");
     row("translation (m)", &r.translation_m);
     row("rotation (deg)", &r.rotation_deg);
-    anyhow::ensure!(r.pairs > 0, "no pair of matched poses is within the travel limits");
     Ok(())
 }
 

@@ -181,7 +181,8 @@ impl CarmenLog {
                 "FLASER" => {
                     let mut scan = parse::flaser(rest, line, mount).map_err(bad)?;
                     scan.odom_readings_before = log.odometry.len();
-                    scan_pose = Some(scan.laser_pose);
+                    // A re-anchoring ODOM line holds the robot's pose, not the laser's.
+                    scan_pose = Some(scan.odom_pose);
                     log.scans.push(scan);
                 }
                 "ROBOTLASER1" => {

@@ -97,7 +97,8 @@ pub fn run_experiment(
         .map_err(|source| ExperimentError::Io { path: out_dir.to_path_buf(), source })?;
     let name = params.experiment.name();
     let (csv, png) = (out_dir.join(format!("{name}.csv")), out_dir.join(format!("{name}.png")));
-    let seeds: Vec<u64> = (0..params.trials as u64).map(|k| params.first_seed + k).collect();
+    let seeds: Vec<u64> =
+        (0..params.trials as u64).map(|k| params.first_seed.wrapping_add(k)).collect();
     let levels = |default: &[f64]| params.levels.clone().unwrap_or_else(|| default.to_vec());
     let (w, f) = (&params.walk, &params.fusion);
     let sweep_out = |sweep: Sweep, methods: &[Method]| -> Result<String, ExperimentError> {

@@ -237,7 +237,7 @@ pub fn walk(world: &World, params: &WalkParams) -> Result<Walk, ExperimentError>
             .map_err(ExperimentError::Render)?;
         Ok(StereoFrame { meta: FrameMeta::default(), right_stamp: Stamp(0), left, right })
     };
-    let mut rng = Pcg64::seed_from_u64(1000 + params.seed);
+    let mut rng = Pcg64::seed_from_u64(params.seed.wrapping_add(1000));
     let mut pose = params.start;
     let (mut model, mut view, mut out) = (None, None, Walk::default());
     if params.use_laser {

@@ -25,7 +25,7 @@ use super::Profile;
 const STEP_TOLERANCE_MM: f64 = 0.01;
 /// How many past iterates a limit cycle is looked for among. The trim can alternate between
 /// two or three sets of pairs for ever, each giving back the other's pose exactly (seen on
-/// real scans); the iteration is then as settled as it gets.
+/// real scans); the iteration is then as settled as it gets, or never settles.
 const CYCLE_MEMORY: usize = 4;
 
 /// Parameters of the trimmed ICP (`[laser.tricp]` in the configuration).
@@ -173,7 +173,9 @@ pub struct IcpEstimate {
     /// Correspondence steps run.
     pub iterations: u32,
     /// Whether the estimate settled before `max_iterations`: the trimmed MSE changed by less
-    /// than `relative_change`, or a step moved no data point by more than 0.01 mm.
+    /// than `relative_change`, a step moved no data point by more than 0.01 mm, or the
+    /// iterates came back to a pose of the last few within the fit's rms residual (a limit
+    /// cycle of the trim; a wider cycle ends the iteration unsettled).
     pub converged: bool,
     /// Number of pairs kept in the last step.
     pub kept_pairs: usize,
@@ -239,11 +241,19 @@ pub fn trimmed_icp(
             break;
         }
         if let Some(start) = recent.iter().position(|(m, _)| apart(m, &next) < STEP_TOLERANCE_MM) {
-            // A limit cycle: keep its pose of least trimmed objective, with its pairs.
+            // A limit cycle: keep its pose of least trimmed objective, with its pairs. It has
+            // settled when its poses lie closer together than the fit's own rms residual (the
+            // data cannot tell them apart); a wider cycle is two alignments, no estimate.
+            let cycle = recent.range(start..).map(|c| c.0).collect::<Vec<_>>();
             let best = recent.range(start..).min_by(|a, b| a.1.total_cmp(&b.1)).map(|c| c.0);
             motion = best.unwrap_or(motion);
             step = work.correspond(model, &pts, motion, gate, params)?;
-            converged = true;
+            let spread = cycle
+                .iter()
+                .flat_map(|a| cycle.iter().map(move |b| (a, b)))
+                .map(|(a, b)| apart(a, b))
+                .fold(0.0, f64::max);
+            converged = spread <= step.mse.sqrt();
             break;
         }
         motion = next;
