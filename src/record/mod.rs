@@ -45,8 +45,10 @@
 //! # Versions
 //!
 //! The file starts with an MCAP metadata record named `dsloc` whose `version` is
-//! [`FORMAT_VERSION`]; the reader refuses files without it or with another version. Files of
-//! version 1 written before `/truth/pose` existed read as they did (without truth).
+//! [`FORMAT_VERSION`]; the reader refuses files without it or with a version outside
+//! [`OLDEST_READABLE_VERSION`]..=[`FORMAT_VERSION`]. Version 2 added `/truth/pose`, so that a
+//! build of version 1 refuses such a file by its version, not by an unknown schema; version 1
+//! files read as they did (without truth).
 //!
 //! # Crashes
 //!
@@ -72,7 +74,9 @@ use serde::{Deserialize, Serialize};
 use std::path::PathBuf;
 
 /// Version of the recording format, in the file's `dsloc` metadata record.
-pub const FORMAT_VERSION: u32 = 1;
+pub const FORMAT_VERSION: u32 = 2;
+/// The oldest version this build reads.
+pub const OLDEST_READABLE_VERSION: u32 = 1;
 
 /// Uncompressed size at which a chunk ends without a flush (one step is ≈ 1.2 MB).
 pub const CHUNK_SIZE: u64 = 8 << 20;
@@ -313,7 +317,7 @@ pub enum RecordError {
     },
     /// The recording is of a format version this build does not read.
     #[error(
-        "{path}: dsloc recording format version {found:?}; this build reads version {FORMAT_VERSION}"
+        "{path}: dsloc recording format version {found:?}; this build reads versions {OLDEST_READABLE_VERSION} to {FORMAT_VERSION}"
     )]
     UnsupportedVersion {
         /// The file.

@@ -3,7 +3,8 @@
 use super::{
     Fixed, LaserFrameMsg, OdometryMsg, PoseMsg, RecordError, Recorded, StereoFrameMsg,
     FORMAT_VERSION, JSON_SCHEMA_NAME, LASER_FRAME_TOPIC, LASER_IMAGE_OFF_TOPIC, LASER_IMAGE_TOPIC,
-    METADATA_NAME, STEREO_FRAME_TOPIC, STEREO_LEFT_TOPIC, STEREO_RIGHT_TOPIC,
+    METADATA_NAME, OLDEST_READABLE_VERSION, STEREO_FRAME_TOPIC, STEREO_LEFT_TOPIC,
+    STEREO_RIGHT_TOPIC,
 };
 use dsloc_hal::{FrameMeta, GrayImage, LaserFrame, Odometry, Pose2, Stamp, StereoFrame};
 use foxglove::messages::RawImage;
@@ -108,7 +109,12 @@ fn not_dsloc(path: &Path, reason: &str) -> RecordError {
 
 fn check_version(path: &Path, version: Option<String>) -> Result<(), RecordError> {
     match version {
-        Some(v) if v == FORMAT_VERSION.to_string() => Ok(()),
+        Some(v)
+            if v.parse()
+                .is_ok_and(|n: u32| (OLDEST_READABLE_VERSION..=FORMAT_VERSION).contains(&n)) =>
+        {
+            Ok(())
+        }
         Some(v) => Err(RecordError::UnsupportedVersion { path: path.to_path_buf(), found: v }),
         None => Err(not_dsloc(path, "the dsloc metadata record has no version")),
     }

@@ -412,6 +412,18 @@ fn opening_names_the_file_on_every_error() {
         |e| matches!(e, RecordError::UnsupportedVersion { found, .. } if found == "999"),
     );
 
+    // Version 1 (before /truth/pose) still reads; the error for 999 names what this reads.
+    let old = dir.path().join("v1.mcap");
+    let mut w = mcap::Writer::new(std::fs::File::create(&old).unwrap()).unwrap();
+    let metadata = BTreeMap::from([("version".to_string(), "1".to_string())]);
+    w.write_metadata(&mcap::records::Metadata { name: "dsloc".into(), metadata }).unwrap();
+    w.finish().unwrap();
+    drop(w);
+    let (events, stop) = Recording::open(&old).unwrap().read_all();
+    assert!(events.is_empty() && stop.is_none(), "{stop:?}");
+    let e = Recording::open(&future).err().map(|e| e.to_string()).unwrap_or_default();
+    assert!(e.contains("reads versions 1 to 2"), "{e}");
+
     let bad_dir = dir.path().join("no/such/dir/run.mcap");
     let e = Recorder::create(&bad_dir).unwrap_err();
     assert!(matches!(e, RecordError::Create { .. }), "{e:?}");
