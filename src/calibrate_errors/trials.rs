@@ -46,7 +46,7 @@ struct Job {
     texture: Option<usize>,
 }
 
-/// Walk every trial of `plan` (two at a time on two cores) and collect the samples.
+/// Walk every trial of `plan` (one per core at a time) and collect the samples.
 pub fn trial_samples(plan: &TrialPlan) -> Result<Samples, CalibrateError> {
     let bad = |s: &str| Err(CalibrateError::BadParameter(s.to_string()));
     if plan.trials == 0 {

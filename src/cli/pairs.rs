@@ -9,7 +9,7 @@
 //! data_scan    index of the data (current, "source") scan
 //! model_line, data_line   their log lines (1-based); absent for simulator pairs
 //! model_t, data_t         their timestamps, s (simulator: the laser frames' stamps)
-//! model, data  the hits [[x, y], ...], metres, each in its own laser frame (x forward, y left)
+//! model, data  the hits [[x, y], ...], metres, each in its own laser frame (simulator: robot frame), x forward, y left
 //! guess        [x, y, theta] (m, rad): the odometry's motion from the model to the data scan
 //! estimate     [x, y, theta] or null: the ICP's (null on an error)
 //! reference    [x, y, theta]: the motion between the log's poses of the two scans

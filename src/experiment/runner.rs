@@ -1,4 +1,4 @@
-//! Running a named experiment: its trials (two at a time on two cores), its CSV, its plot
+//! Running a named experiment: its trials (one per core at a time), its CSV, its plot
 //! and its summary table.
 
 use super::features::{texture_sweep, DEFAULT_TEXTURE};
@@ -14,7 +14,7 @@ use crate::fusion::FusionParams;
 use crate::map::MapParams;
 use std::path::{Path, PathBuf};
 use std::str::FromStr;
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::Mutex;
 
 /// The experiments, by the paper's figures.
@@ -154,14 +154,20 @@ pub fn run_parallel<J: Sync, T: Send>(
     let threads = std::thread::available_parallelism().map_or(1, |n| n.get()).min(jobs.len());
     let next = AtomicUsize::new(0);
     let done = AtomicUsize::new(0);
+    // After the first error the other workers take no new job: its error is the result.
+    let failed = AtomicBool::new(false);
     let results: Mutex<Vec<Option<Result<T, ExperimentError>>>> =
         Mutex::new((0..jobs.len()).map(|_| None).collect());
     std::thread::scope(|scope| {
         for _ in 0..threads.max(1) {
             scope.spawn(|| loop {
+                if failed.load(Ordering::Relaxed) {
+                    break;
+                }
                 let k = next.fetch_add(1, Ordering::Relaxed);
                 let Some(job) = jobs.get(k) else { break };
                 let result = f(job);
+                failed.fetch_or(result.is_err(), Ordering::Relaxed);
                 let finished = done.fetch_add(1, Ordering::Relaxed) + 1;
                 tracing::info!("trial {finished} of {} done", jobs.len());
                 if let Some(slot) = results.lock().ok().as_mut().and_then(|r| r.get_mut(k)) {
@@ -171,5 +177,7 @@ pub fn run_parallel<J: Sync, T: Send>(
         }
     });
     let results = results.into_inner().map_err(|_| ExperimentError::TrialPanicked)?;
+    // Jobs are taken in order, so a job left untaken comes after the failed one: `collect`
+    // stops at that error first.
     results.into_iter().map(|r| r.unwrap_or(Err(ExperimentError::TrialPanicked))).collect()
 }

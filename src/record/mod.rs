@@ -30,7 +30,8 @@
 //! (and publish time) is the device stamp it carries, in nanoseconds of the device's monotonic
 //! clock, so Foxglove's timeline is the robot's. `/odometry` is the exception: the wheel
 //! controller keeps a clock of its own (the simulator's starts at zero), so its log time is the
-//! host's monotonic clock, the cameras' clock, when the move ended; the controller's stamp is in
+//! host's monotonic clock, the cameras' clock, when the recorder writes it after the move; the
+//! controller's stamp is in
 //! the message. `/pose`, `/tf` and `/laser/points` are for
 //! viewing only (with `/tf`, Foxglove's 3D panel places each laser profile in the map): the
 //! reader skips them (the exact pose is `/pose/exact`), as it skips channels of other writers.
@@ -589,7 +590,7 @@ mod json_schema {
         r#"{"#,
         draft!(),
         r#" "title": "dsloc.Pose", "type": "object", "additionalProperties": false,
-"description": "A pose in the map frame in the robot convention: z forward, y left (mm), theta CCW (rad).",
+"description": "A pose (map frame; /truth/pose: the simulator's world frame) in the robot convention: z forward, y left (mm), theta CCW (rad).",
 "required": ["stamp_ns", "z_mm", "y_mm", "theta_rad", "flags"], "properties": {
 "stamp_ns": "#,
         stamp!(),
