@@ -6,6 +6,7 @@
 mod degeneracy;
 mod fit;
 mod model;
+pub mod plane_tree;
 mod solve;
 pub mod synth;
 #[cfg(test)]

@@ -1,8 +1,7 @@
 //! The model side of the ICP: the previous profile's points in a k-d tree, built once and
 //! reused for every iteration (and every later alignment against the same profile).
 
-use kiddo::{ImmutableKdTree, SquaredEuclidean};
-
+use super::plane_tree::PlaneTree;
 use super::{TricpError, TricpParams};
 use crate::laser::{Profile, ProfilePoint};
 
@@ -16,7 +15,7 @@ const OFFSET_WINDOW: usize = 3;
 pub struct ModelTree {
     points: Vec<[f64; 2]>,
     lines: Vec<Option<Line>>,
-    tree: Option<ImmutableKdTree<f64, 2>>,
+    tree: Option<PlaneTree>,
 }
 
 impl std::fmt::Debug for ModelTree {
@@ -35,8 +34,7 @@ impl ModelTree {
             return Err(TricpError::NonFinite);
         }
         // An empty tree is left out: too few points is reported by the alignment itself.
-        let tree =
-            if points.is_empty() { None } else { ImmutableKdTree::new_from_slice(&points).ok() };
+        let tree = if points.is_empty() { None } else { Some(PlaneTree::new(&points)) };
         let r = params.normal_radius_mm;
         let gap2 = params.overlap_gap_mm * params.overlap_gap_mm;
         let near = |i: usize, j: Option<usize>| {
@@ -75,12 +73,13 @@ impl ModelTree {
         &self.points
     }
 
-    /// The nearest model point to `q`: (index, squared distance).
+    /// The model point nearest to `q` within squared distance `max_d2` (inclusive): (index,
+    /// squared distance). `hints`, model indices likely to be near, speed the search up; see
+    /// [`PlaneTree::nearest`].
     #[inline]
-    pub(super) fn nearest(&self, q: &[f64; 2]) -> Option<(usize, f64)> {
-        let tree = self.tree.as_ref()?;
-        let nn = tree.query(q).nearest_one::<SquaredEuclidean<f64>>().execute();
-        Some((nn.item as usize, nn.distance))
+    pub(super) fn nearest(&self, q: &[f64; 2], max_d2: f64, hints: &[u32]) -> Option<(usize, f64)> {
+        let (item, d2) = self.tree.as_ref()?.nearest(q, max_d2, hints)?;
+        Some((item as usize, d2))
     }
 
     /// The unit normal at model point `i`, if one could be fitted.

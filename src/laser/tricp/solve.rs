@@ -9,6 +9,9 @@ use dsloc_hal::Pose2;
 /// Fewest pairs a rigid fit is asked to use.
 const MIN_PAIRS: usize = 3;
 
+/// No model point (an out-of-range hint, which the search ignores).
+const NO_POINT: u32 = u32::MAX;
+
 /// A data point, its closest model point and their squared distance.
 #[derive(Debug, Clone, Copy)]
 pub(super) struct Pair {
@@ -59,6 +62,8 @@ pub(super) struct Workspace {
     kept: Vec<Pair>,
     /// Scratch for the fit.
     moved: Vec<[f64; 2]>,
+    /// Per data point: its model point in the last step, or `NO_POINT`.
+    last: Vec<u32>,
 }
 
 impl Workspace {
@@ -69,6 +74,7 @@ impl Workspace {
             prefix: Vec::with_capacity(n + 1),
             kept: Vec::with_capacity(n),
             moved: Vec::with_capacity(n),
+            last: vec![NO_POINT; n],
         }
     }
 
@@ -86,13 +92,19 @@ impl Workspace {
         let r = Rigid::new(motion);
         self.pairs.clear();
         self.keys.clear();
+        self.last.resize(pts.len(), NO_POINT);
+        let mut prev = NO_POINT;
         for (i, p) in pts.iter().enumerate() {
-            if let Some((j, d2)) = model.nearest(&r.apply(*p)) {
+            // Hints: this point's model point of the last iteration, and the one its profile
+            // neighbour was just paired with.
+            let hints = [self.last[i], prev];
+            let found = model.nearest(&r.apply(*p), gate2, &hints);
+            prev = found.map_or(NO_POINT, |f| f.0 as u32);
+            self.last[i] = prev;
+            if let Some((j, d2)) = found {
                 // `d2 ≥ 0` (and not NaN, the points being finite), so its bits sort as it does.
-                if d2 <= gate2 {
-                    self.pairs.push(Pair { data: i, model: j, d2 });
-                    self.keys.push(d2.to_bits());
-                }
+                self.pairs.push(Pair { data: i, model: j, d2 });
+                self.keys.push(d2.to_bits());
             }
         }
         self.kept.clear();
