@@ -4,6 +4,7 @@
 //! profiles and SIFT on the stereo pair, fused with Dempster–Shafer evidence combination.
 //! This library holds the daemon; `hal` (crate `dsloc-hal`) holds the devices.
 
+pub mod calibrate;
 pub mod calibrate_errors;
 pub mod cli;
 pub mod config;

@@ -1,6 +1,7 @@
 //! The command line: `dsloc <command>`. Errors end here, as one readable message and a
 //! non-zero exit code.
 
+mod calibrate;
 mod calibrate_errors;
 mod check_config;
 mod echo;
@@ -48,6 +49,12 @@ enum Command {
     /// Fit the fusion's error models and the U tables (paper, Steps 3–4) from simulator trials
     /// or a recording with ground truth; write them as a configuration fragment.
     CalibrateErrors(calibrate_errors::CalibrateErrorsArgs),
+    /// Calibration tools: the stereo pair from chessboard images, and such images from the
+    /// simulator.
+    Calibrate {
+        #[command(subcommand)]
+        command: calibrate::CalibrateCommand,
+    },
     /// List the V4L2 capture devices (with their formats) and the serial ports of this machine.
     Probe,
     /// The simulated robot.
@@ -119,6 +126,7 @@ pub fn main() -> ExitCode {
         Command::Replay(args) => replay::run(&args),
         Command::Experiment(args) => experiment::run(&args),
         Command::CalibrateErrors(args) => calibrate_errors::run(&args),
+        Command::Calibrate { command } => calibrate::run(&command),
         Command::Probe => probe::run(),
         Command::Sim { command: SimCommand::Render(args) } => render::run(&args),
         Command::Sim { command: SimCommand::Route(args) } => route::run(&args),

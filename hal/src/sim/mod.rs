@@ -2,6 +2,7 @@
 //! devices and nothing else: the same loop runs on it and on the robot.
 
 pub mod base;
+pub mod board;
 pub mod controller;
 pub mod laser;
 pub mod laser_params;

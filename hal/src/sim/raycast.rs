@@ -22,6 +22,9 @@ pub enum Surface {
     Top(usize),
     /// The bottom cap of a closed object raised off the floor.
     Bottom(usize),
+    /// A calibration chessboard, by index into [`World::boards`]; its surface coordinates are
+    /// the board's `(x, y)` from the centre of the corner grid. Only the cameras see boards.
+    Board(usize),
 }
 
 /// The nearest intersection of a ray with the world.

@@ -85,6 +85,12 @@ pub(crate) fn surface_value(
     cache: &mut TextureCache,
 ) -> f32 {
     let tex = match hit.surface {
+        Surface::Board(b) => {
+            return world
+                .boards
+                .get(b)
+                .map_or(world.sky, |b| b.value(hit.s_mm, hit.h_mm, footprint_mm))
+        }
         Surface::Floor => Some(&world.floor),
         Surface::Face(i) => world.faces.get(i).map(|f| &f.texture),
         Surface::Top(o) | Surface::Bottom(o) => world.objects.get(o).map(|ob| &ob.cap_texture),
@@ -162,12 +168,32 @@ impl<'w> View<'w> {
                     (self.caster.cast(&(d / len)), len)
                 }
             };
+            let (hit, len) = self.with_boards(hit, len, x as f64 * k + c, v);
             // One pixel spans about distance / (fx · |ray|²) mm across the ray; grazing
             // surfaces stretch it.
             let footprint = hit.map_or(0.0, |h| {
                 k * h.distance_mm / (self.fx * len * len) / h.cos_incidence.max(0.15)
             });
             *px = shade(hit.as_ref(), footprint, cache);
+        }
+    }
+}
+
+impl View<'_> {
+    /// `hit` (of a ray of length `len` through pixel `(u, v)`), or the nearer board hit.
+    /// Worlds without boards skip this entirely, so their images do not change.
+    fn with_boards(&self, hit: Option<Hit>, len: f64, u: f64, v: f64) -> (Option<Hit>, f64) {
+        let boards = &self.caster.world.boards;
+        if boards.is_empty() {
+            return (hit, len);
+        }
+        let n = self.rays.normalized(u, v);
+        let d = self.rot * Vector3::new(n[0], n[1], 1.0);
+        let ray_len = d.norm();
+        let origin = self.caster.origin();
+        match super::board::nearer_board_hit(boards, &origin, &(d / ray_len), hit) {
+            Some(h) if matches!(h.surface, Surface::Board(_)) => (Some(h), ray_len),
+            other => (other, len),
         }
     }
 }

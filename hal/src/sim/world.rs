@@ -31,7 +31,11 @@
 //! A closed object also has a top and (when `bottom_mm > 0`) a bottom cap, textured like its
 //! sides at map `[z, y]`. Unknown keys are errors; after parsing, the world is checked for
 //! degenerate or self-intersecting polygons, `top_mm <= bottom_mm` and non-finite numbers.
+//!
+//! `[[boards]]` tables add calibration chessboards with a full 3-D pose (see
+//! [`BoardSpec`](super::board::BoardSpec)); the cameras see them, the laser does not.
 
+use super::board::{Board, BoardSpec};
 use super::texture::{Texture, TextureSpec};
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
@@ -126,6 +130,8 @@ struct WorldFile {
     floor: Option<TextureSpec>,
     #[serde(default)]
     objects: Vec<ObjectSpec>,
+    #[serde(default)]
+    boards: Vec<BoardSpec>,
 }
 
 /// One vertical face: a polygon edge extruded from `bottom_mm` to `top_mm`.
@@ -175,6 +181,8 @@ pub struct World {
     pub objects: Vec<Object>,
     /// All faces of all objects.
     pub faces: Vec<Face>,
+    /// The calibration chessboards (seen by the cameras only), in file order.
+    pub boards: Vec<Board>,
 }
 
 impl World {
@@ -201,6 +209,11 @@ impl World {
         })?;
         super::world_check::check(&file.name, file.sky, file.floor.as_ref(), &file.objects)
             .map_err(|(key, reason)| WorldError::Invalid { path: path.clone(), key, reason })?;
+        if let Some((key, reason)) =
+            file.boards.iter().enumerate().find_map(|(i, b)| b.problem(&format!("boards[{i}]")))
+        {
+            return Err(WorldError::Invalid { path, key, reason });
+        }
         Ok(World::build(file, path))
     }
 
@@ -241,7 +254,8 @@ impl World {
             let cap_texture = Texture::new(&spec.texture, obj_key ^ 0xcafe);
             objects.push(Object { spec, cap_texture });
         }
-        World { name: file.name, origin, sky: file.sky as f32, floor, objects, faces }
+        let boards = file.boards.into_iter().map(Board::new).collect();
+        World { name: file.name, origin, sky: file.sky as f32, floor, objects, faces, boards }
     }
 
     /// The bounding box `([z_min, y_min], [z_max, y_max])` of all objects; a 1 m box around

@@ -1,0 +1,253 @@
+//! `calibrate stereo`: detected chessboards → intrinsics and distortion of each camera, the
+//! pair's extrinsics, a rectification check, per-view errors and the rejected views.
+
+use super::corners::find_corners;
+use super::error::StereoCalibError;
+use super::layout::{read_pairs, ImagePair};
+use super::solve::{board_points, rodrigues, solve, Solution, Views};
+use dsloc_hal::{Mount, StereoCalibration};
+use opencv::core::Size;
+use std::path::Path;
+
+/// The board and the rules of a stereo calibration.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StereoCalibParams {
+    /// Inner corners along a board row.
+    pub cols: u32,
+    /// Inner corners along a board column.
+    pub rows: u32,
+    /// Side of one square, mm (sets the scale of the baseline).
+    pub square_mm: f64,
+    /// Fewest usable view pairs a calibration is made from.
+    pub min_views: usize,
+    /// A view pair whose RMS error exceeds this many times the median is an outlier...
+    pub outlier_factor: f64,
+    /// ... unless its error is below this many pixels.
+    pub outlier_floor_px: f64,
+    /// Where the left camera sits on the robot (not observable from the images; copied into
+    /// the result).
+    pub left_mount: Mount,
+}
+
+impl StereoCalibParams {
+    /// Parameters for a `cols × rows` board of `square_mm` squares: at least 6 views,
+    /// outliers above 3 × the median error (and above 0.5 px), the simulated rig's mount.
+    pub fn new(cols: u32, rows: u32, square_mm: f64) -> Self {
+        StereoCalibParams {
+            cols,
+            rows,
+            square_mm,
+            min_views: 6,
+            outlier_factor: 3.0,
+            outlier_floor_px: 0.5,
+            left_mount: dsloc_hal::sim::default_rig().stereo.left_mount,
+        }
+    }
+
+    fn check(&self) -> Result<(), StereoCalibError> {
+        let bad = |key: &str, reason: String| {
+            Err(StereoCalibError::InvalidParams { key: key.into(), reason })
+        };
+        if self.cols < 3 || self.rows < 3 || self.cols == self.rows {
+            return bad(
+                "board",
+                format!(
+                    "{}x{}: needs at least 3 inner corners each way, and a different count \
+                     each way (a square board's orientation is ambiguous)",
+                    self.cols, self.rows
+                ),
+            );
+        }
+        if !(self.square_mm.is_finite() && self.square_mm > 0.0) {
+            return bad("square", format!("{} mm must be a positive length", self.square_mm));
+        }
+        if self.min_views < 3 {
+            return bad("min_views", format!("{} is below 3", self.min_views));
+        }
+        Ok(())
+    }
+}
+
+/// One view pair's reprojection error after the stereo calibration.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ViewError {
+    /// The pair's file name.
+    pub name: String,
+    /// RMS reprojection error in the left image, px.
+    pub rms_left_px: f64,
+    /// RMS reprojection error in the right image, px.
+    pub rms_right_px: f64,
+}
+
+/// A view pair left out, and why.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RejectedView {
+    /// The pair's file name.
+    pub name: String,
+    /// Why it was left out.
+    pub reason: String,
+}
+
+/// The result of a stereo calibration.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StereoCalibReport {
+    /// The calibration, in the configuration's form (`rectified = false`).
+    pub calibration: StereoCalibration,
+    /// Per used view pair, its error.
+    pub views: Vec<ViewError>,
+    /// The view pairs left out.
+    pub rejected: Vec<RejectedView>,
+    /// RMS reprojection error of each camera's own calibration, px.
+    pub rms_left_px: f64,
+    /// See `rms_left_px`.
+    pub rms_right_px: f64,
+    /// RMS reprojection error of the stereo calibration, px.
+    pub rms_stereo_px: f64,
+    /// RMS row difference of matching corners after rectification, px (0 is perfect).
+    pub rectified_row_rms_px: f64,
+}
+
+/// Read `dir` (layout in [`super::layout`]) and calibrate the pair on it.
+pub fn calibrate_stereo_dir(
+    dir: &Path,
+    params: &StereoCalibParams,
+) -> Result<StereoCalibReport, StereoCalibError> {
+    params.check()?;
+    let pairs = read_pairs(dir)?;
+    calibrate_stereo(&pairs, params, dir)
+}
+
+/// Calibrate on image pairs (all of one size); `dir` names them in errors.
+pub fn calibrate_stereo(
+    pairs: &[ImagePair],
+    params: &StereoCalibParams,
+    dir: &Path,
+) -> Result<StereoCalibReport, StereoCalibError> {
+    params.check()?;
+    let Some(first) = pairs.first() else {
+        return Err(StereoCalibError::NoImages { dir: dir.to_path_buf() });
+    };
+    let size = Size::new(first.left.width() as i32, first.left.height() as i32);
+    let mut rejected = Vec::new();
+    let mut found = Vec::new(); // (name, left corners, right corners)
+    let mut any_board = false;
+    for pair in pairs {
+        let left = find_corners(&pair.left, params.cols, params.rows)?;
+        let right = find_corners(&pair.right, params.cols, params.rows)?;
+        any_board |= left.is_some() || right.is_some();
+        match (left, right) {
+            (Some(l), Some(r)) => found.push((pair.name.clone(), l, r)),
+            (l, _) => {
+                let missing = if l.is_none() { &pair.left_path } else { &pair.right_path };
+                let reason = format!("no board found in {}", missing.display());
+                rejected.push(RejectedView { name: pair.name.clone(), reason });
+            }
+        }
+    }
+    if !any_board {
+        return Err(StereoCalibError::NoBoardFound {
+            dir: dir.to_path_buf(),
+            cols: params.cols,
+            rows: params.rows,
+            images: 2 * pairs.len(),
+        });
+    }
+    let too_few = |usable: usize, rejected: usize| StereoCalibError::TooFewViews {
+        dir: dir.to_path_buf(),
+        usable,
+        min: params.min_views,
+        rejected,
+    };
+    if found.len() < params.min_views {
+        return Err(too_few(found.len(), rejected.len()));
+    }
+    let views = |keep: &[bool]| {
+        let mut v = Views::default();
+        for ((_, l, r), _) in found.iter().zip(keep).filter(|(_, &k)| k) {
+            v.object.push(board_points(params.cols, params.rows, params.square_mm));
+            v.left.push(l.clone());
+            v.right.push(r.clone());
+        }
+        v
+    };
+    let mut keep = vec![true; found.len()];
+    let mut solution = solve(&views(&keep), size)?;
+    // One round of outlier rejection on the per-view errors, then a final solve without them.
+    let errors: Vec<f64> = solution.per_view_px.iter().map(|&(l, r)| l.max(r)).collect();
+    let limit = (params.outlier_factor * median(&errors)).max(params.outlier_floor_px);
+    for ((k, e), (name, ..)) in keep.iter_mut().zip(&errors).zip(&found) {
+        if *e > limit {
+            *k = false;
+            let reason = format!("outlier: RMS error {e:.3} px above {limit:.3} px");
+            rejected.push(RejectedView { name: name.clone(), reason });
+        }
+    }
+    if keep.iter().any(|k| !k) {
+        let usable = keep.iter().filter(|&&k| k).count();
+        if usable < params.min_views {
+            return Err(too_few(usable, rejected.len()));
+        }
+        solution = solve(&views(&keep), size)?;
+    }
+    let names = found.iter().zip(&keep).filter(|(_, &k)| k).map(|((n, ..), _)| n.clone());
+    Ok(report(solution, names, rejected, params))
+}
+
+fn report(
+    s: Solution,
+    names: impl Iterator<Item = String>,
+    rejected: Vec<RejectedView>,
+    params: &StereoCalibParams,
+) -> StereoCalibReport {
+    let views = names
+        .zip(&s.per_view_px)
+        .map(|(name, &(l, r))| ViewError { name, rms_left_px: l, rms_right_px: r })
+        .collect();
+    StereoCalibReport {
+        calibration: StereoCalibration {
+            left: s.left,
+            right: s.right,
+            rotation_right_from_left: rodrigues(&s.rotation),
+            translation_right_from_left_mm: s.translation,
+            left_mount: params.left_mount,
+            rectified: false,
+        },
+        views,
+        rejected,
+        rms_left_px: s.rms_left_px,
+        rms_right_px: s.rms_right_px,
+        rms_stereo_px: s.rms_stereo_px,
+        rectified_row_rms_px: s.rectified_row_rms_px,
+    }
+}
+
+fn median(values: &[f64]) -> f64 {
+    let mut v = values.to_vec();
+    v.sort_by(f64::total_cmp);
+    match v.len() {
+        0 => 0.0,
+        n if n % 2 == 1 => v[n / 2],
+        n => 0.5 * (v[n / 2 - 1] + v[n / 2]),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_median_of_odd_and_even_counts() {
+        assert_eq!(median(&[3.0, 1.0, 2.0]), 2.0);
+        assert_eq!(median(&[4.0, 1.0, 2.0, 3.0]), 2.5);
+    }
+
+    #[test]
+    fn square_boards_and_tiny_view_counts_are_refused() {
+        let p = StereoCalibParams::new(6, 6, 30.0);
+        assert!(
+            matches!(p.check(), Err(StereoCalibError::InvalidParams { key, .. }) if key == "board")
+        );
+        let p = StereoCalibParams { min_views: 2, ..StereoCalibParams::new(9, 6, 30.0) };
+        assert!(p.check().is_err());
+    }
+}

@@ -1,0 +1,174 @@
+//! `dsloc calibrate stereo` (the stereo pair from chessboard images) and
+//! `dsloc calibrate sim-views` (such images from the simulator); the logic is in
+//! `crate::calibrate`.
+
+use crate::calibrate::{
+    calibrate_stereo_dir, default_board_poses, fragment, render_board_views, write_pairs,
+    StereoCalibParams, StereoCalibReport,
+};
+use crate::config::Config;
+use anyhow::{bail, Context};
+use dsloc_hal::sim::board::BoardSpec;
+use std::path::PathBuf;
+
+/// The calibration tools.
+#[derive(Debug, clap::Subcommand)]
+pub(super) enum CalibrateCommand {
+    /// Calibrate the stereo pair from chessboard images DIR/left/NAME.png, DIR/right/NAME.png:
+    /// each camera's intrinsics and distortion, the pair's R and T, a rectification check;
+    /// print each view's error and the rejected views; write a [calibration.stereo] fragment.
+    Stereo(StereoArgs),
+    /// Render chessboard views from the simulator in the layout `calibrate stereo` reads, seen
+    /// by the configuration's stereo calibration (distorted and unrectified if it says so).
+    SimViews(SimViewsArgs),
+}
+
+/// `dsloc calibrate stereo`.
+#[derive(Debug, clap::Args)]
+pub(super) struct StereoArgs {
+    /// The image directory, with left/ and right/ folders of same-named images.
+    #[arg(long)]
+    images: PathBuf,
+    /// Inner corners of the board, COLSxROWS (e.g. 9x6).
+    #[arg(long)]
+    board: String,
+    /// Side of a square, mm.
+    #[arg(long)]
+    square: f64,
+    /// The configuration fragment to write (TOML); printed when left out.
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Configuration whose left camera mount goes into the fragment (default: the simulated
+    /// robot's).
+    #[arg(long)]
+    config: Option<PathBuf>,
+    /// Fewest usable view pairs.
+    #[arg(long, default_value_t = 6)]
+    min_views: usize,
+}
+
+/// `dsloc calibrate sim-views`.
+#[derive(Debug, clap::Args)]
+pub(super) struct SimViewsArgs {
+    /// The directory to write left/NNN.png and right/NNN.png into.
+    #[arg(long)]
+    out: PathBuf,
+    /// Configuration: the stereo calibration and the simulated cameras' look.
+    #[arg(long, default_value = "config/sim.toml")]
+    config: PathBuf,
+    /// Inner corners of the board, COLSxROWS.
+    #[arg(long, default_value = "9x6")]
+    board: String,
+    /// Side of a square, mm.
+    #[arg(long, default_value_t = 50.0)]
+    square: f64,
+}
+
+pub(super) fn run(command: &CalibrateCommand) -> anyhow::Result<()> {
+    match command {
+        CalibrateCommand::Stereo(args) => stereo(args),
+        CalibrateCommand::SimViews(args) => sim_views(args),
+    }
+}
+
+/// `COLSxROWS` (or `COLS×ROWS`) as two counts.
+fn parse_board(text: &str) -> anyhow::Result<(u32, u32)> {
+    let parts: Vec<&str> = text.split(['x', 'X', '×']).map(str::trim).collect();
+    match parts.as_slice() {
+        [c, r] => match (c.parse(), r.parse()) {
+            (Ok(c), Ok(r)) => Ok((c, r)),
+            _ => bail!("--board {text}: expected COLSxROWS inner corners, e.g. 9x6"),
+        },
+        _ => bail!("--board {text}: expected COLSxROWS inner corners, e.g. 9x6"),
+    }
+}
+
+fn stereo(args: &StereoArgs) -> anyhow::Result<()> {
+    let (cols, rows) = parse_board(&args.board)?;
+    let mut params = StereoCalibParams::new(cols, rows, args.square);
+    params.min_views = args.min_views;
+    if let Some(path) = &args.config {
+        params.left_mount = Config::load(path)?.calibration.stereo.left_mount;
+    }
+    let report = calibrate_stereo_dir(&args.images, &params)?;
+    print_report(&report);
+    let text = fragment(&report, &args.images.display().to_string())?;
+    match &args.out {
+        Some(out) => {
+            std::fs::write(out, text).with_context(|| format!("{}", out.display()))?;
+            println!("wrote {}", out.display());
+        }
+        None => print!("\n{text}"),
+    }
+    Ok(())
+}
+
+fn print_report(r: &StereoCalibReport) {
+    println!("{:<24} {:>10} {:>10}", "view", "left px", "right px");
+    for v in &r.views {
+        println!("{:<24} {:>10.3} {:>10.3}", v.name, v.rms_left_px, v.rms_right_px);
+    }
+    for v in &r.rejected {
+        println!("{:<24} rejected: {}", v.name, v.reason);
+    }
+    let c = &r.calibration;
+    for (side, k) in [("left", &c.left), ("right", &c.right)] {
+        let d: Vec<String> = k.distortion.iter().map(|d| format!("{d:.5}")).collect();
+        println!(
+            "{side:<5} fx {:.2} fy {:.2} cx {:.2} cy {:.2} distortion [{}]",
+            k.fx,
+            k.fy,
+            k.cx,
+            k.cy,
+            d.join(", ")
+        );
+    }
+    println!(
+        "baseline {:.2} mm; RMS left {:.3} px, right {:.3} px, stereo {:.3} px; rectified rows \
+         {:.3} px RMS",
+        c.baseline_mm(),
+        r.rms_left_px,
+        r.rms_right_px,
+        r.rms_stereo_px,
+        r.rectified_row_rms_px
+    );
+}
+
+fn sim_views(args: &SimViewsArgs) -> anyhow::Result<()> {
+    let config = Config::load(&args.config)?;
+    let (cols, rows) = parse_board(&args.board)?;
+    let board = BoardSpec {
+        name: "calibration board".into(),
+        cols,
+        rows,
+        square_mm: args.square,
+        margin_mm: None,
+        center_mm: [0.0; 3],
+        yaw_deg: 0.0,
+        pitch_deg: 0.0,
+        roll_deg: 0.0,
+        black: 30.0,
+        white: 220.0,
+    };
+    let poses = default_board_poses();
+    let views = render_board_views(&config.calibration.stereo, &board, &poses, &config.sim.stereo)
+        .map_err(anyhow::Error::msg)?;
+    let written =
+        write_pairs(&args.out, &views).with_context(|| format!("{}", args.out.display()))?;
+    println!("wrote {} images of {} views to {}", written.len(), views.len(), args.out.display());
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn boards_parse_as_cols_by_rows() {
+        assert_eq!(parse_board("9x6").unwrap(), (9, 6));
+        assert_eq!(parse_board("7×5").unwrap(), (7, 5));
+        assert!(parse_board("9").is_err());
+        assert!(parse_board("9x6x2").is_err());
+        assert!(parse_board("ax6").unwrap_err().to_string().contains("--board ax6"));
+    }
+}
