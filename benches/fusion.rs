@@ -3,7 +3,7 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use dsloc::fusion::{fuse, Evidence, FusionMode, FusionParams, Source};
+use dsloc::fusion::{fuse, Evidence, FusionMode, FusionParams, MoveKind, Source};
 use dsloc_hal::Pose2;
 use std::hint::black_box;
 
@@ -21,13 +21,15 @@ fn bench(c: &mut Criterion) {
     let evidence = [laser, vision];
     for mode in [FusionMode::Paper, FusionMode::Joint] {
         let params = FusionParams { mode, ..FusionParams::default() };
-        let f = fuse(&evidence, &params).unwrap();
+        let f = fuse(&evidence, MoveKind::Translation, &params).unwrap();
         eprintln!(
             "{mode:?}: {:?}, {} + {} candidates",
             f.motion, f.tz.candidates, f.theta.candidates
         );
         let name = format!("fusion/{mode:?}").to_lowercase();
-        c.bench_function(&name, |b| b.iter(|| fuse(black_box(&evidence), &params).unwrap()));
+        c.bench_function(&name, |b| {
+            b.iter(|| fuse(black_box(&evidence), MoveKind::Translation, &params).unwrap())
+        });
     }
 }
 

@@ -85,13 +85,14 @@ pub fn may_move(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::fusion::{fuse, Evidence, FusionParams, Source};
+    use crate::fusion::{fuse, Evidence, FusionParams, MoveKind, Source};
     use dsloc_hal::Pose2;
 
     fn fused(u_laser: f64, u_vision: f64) -> Result<FusedEstimate, FusionError> {
         let e =
             |source, u| Evidence { source, motion: Pose2::new(516.0, 0.0, 0.0), uncertainty: u };
-        fuse(&[e(Source::Laser, u_laser), e(Source::Vision, u_vision)], &FusionParams::default())
+        let both = [e(Source::Laser, u_laser), e(Source::Vision, u_vision)];
+        fuse(&both, MoveKind::Translation, &FusionParams::default())
     }
 
     #[test]

@@ -37,7 +37,9 @@
 use dsloc::experiment::stats::{fit_sensor_model, step_error as error, SigmaFloors};
 use dsloc::experiment::world::WorldText;
 use dsloc::experiment::{walk as walk_route, Reading, WalkParams};
-use dsloc::fusion::{fuse, ErrorModel, Evidence, FusionMode, FusionParams, SensorModel, Source};
+use dsloc::fusion::{
+    fuse, ErrorModel, Evidence, FusionMode, FusionParams, MoveKind, SensorModel, Source,
+};
 use dsloc_hal::sim::world::World;
 use dsloc_hal::Pose2;
 use std::time::Instant;
@@ -173,7 +175,7 @@ fn estimate(method: Method, regime: &Regime, s: &Step, fusers: &Fusers) -> Optio
                 evidence.push(Evidence { source, motion: r.motion, uncertainty: r.uncertainty });
             }
         }
-        fuse(&evidence, params).ok().map(|f| f.motion)
+        fuse(&evidence, MoveKind::of(&s.guess), params).ok().map(|f| f.motion)
     };
     match method {
         Method::Odometry => None,

@@ -2,7 +2,7 @@
 
 use super::{CalibrateError, Samples};
 use crate::experiment::stats::{fit_sensor_model, SigmaFloors};
-use crate::fusion::SensorModel;
+use crate::fusion::{MoveKind, SensorModel};
 use crate::laser::uncertainty::UncertaintyTable;
 use crate::vision::uncertainty::{SiftBand, SiftUncertaintyTable};
 
@@ -28,7 +28,10 @@ impl Default for Rule {
 /// A sensor's fitted error model and what it is fitted on.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ModelFit {
+    /// On every move, or on translations when `on_rotation` is set.
     pub model: SensorModel,
+    /// On rotations, when there were enough of each kind: (model, samples fitted on).
+    pub on_rotation: Option<(SensorModel, usize)>,
     /// Nominal moves the sensor was run on, those that gave evidence, and those of them the
     /// model is fitted on (the others the fusion's gate refuses: false matches).
     pub moves: usize,
@@ -50,6 +53,16 @@ pub struct Bin {
     /// The configuration's value, and the one written.
     pub current: f64,
     pub value: f64,
+}
+
+impl ModelFit {
+    /// The model for a move of `kind`.
+    pub fn model_for(&self, kind: MoveKind) -> &SensorModel {
+        match (&self.on_rotation, kind) {
+            (Some((m, _)), MoveKind::Rotation) => m,
+            _ => &self.model,
+        }
+    }
 }
 
 impl Bin {
@@ -78,9 +91,11 @@ pub fn calibrate(
     vision_table: &SiftUncertaintyTable,
     rule: &Rule,
 ) -> Result<Calibration, CalibrateError> {
-    let nominal_laser = samples.laser.iter().filter(|s| s.nominal).map(|s| (s.error, s.gated));
+    let nominal_laser =
+        samples.laser.iter().filter(|s| s.nominal).map(|s| (s.error, s.gated, s.kind));
     let laser = model_fit("TrICP", samples.laser_moves, nominal_laser.collect(), rule)?;
-    let nominal_vision = samples.vision.iter().filter(|s| s.nominal).map(|s| (s.error, s.gated));
+    let nominal_vision =
+        samples.vision.iter().filter(|s| s.nominal).map(|s| (s.error, s.gated, s.kind));
     let vision = model_fit("SIFT", samples.vision_moves, nominal_vision.collect(), rule)?;
 
     let l = laser_table.overlap_scale_mm;
@@ -95,7 +110,7 @@ pub fn calibrate(
     let mut weight = 0.0;
     for s in samples.laser.iter().filter(|s| !s.gated) {
         let b = laser_bin(s.corners, s.overlap_mm);
-        counts[b].add(outlier(&laser.model, &s.error, rule.k_sigma));
+        counts[b].add(outlier(laser.model_for(s.kind), &s.error, rule.k_sigma));
         if b == 2 {
             weight += (l - s.overlap_mm.max(0.0)) / l;
         }
@@ -140,7 +155,7 @@ pub fn calibrate(
         })
         .collect();
 
-    let (vision_table, vision_bins) = sift_table(samples, &vision.model, vision_table, rule);
+    let (vision_table, vision_bins) = sift_table(samples, &vision, vision_table, rule);
     Ok(Calibration {
         laser,
         vision,
@@ -155,7 +170,7 @@ pub fn calibrate(
 /// Table 2 with the current bands' edges, each band's U (and `above`) fitted.
 fn sift_table(
     samples: &Samples,
-    model: &SensorModel,
+    model: &ModelFit,
     table: &SiftUncertaintyTable,
     rule: &Rule,
 ) -> (SiftUncertaintyTable, Vec<Bin>) {
@@ -163,7 +178,7 @@ fn sift_table(
     let mut counts = vec![Count::default(); n + 1];
     for s in samples.vision.iter().filter(|s| !s.gated) {
         let b = table.bands.iter().position(|b| s.inliers <= b.max_features as usize);
-        counts[b.unwrap_or(n)].add(outlier(model, &s.error, rule.k_sigma));
+        counts[b.unwrap_or(n)].add(outlier(model.model_for(s.kind), &s.error, rule.k_sigma));
     }
     let fitted: Vec<Option<f64>> = counts.iter().map(|c| c.rate(rule)).collect();
     let current: Vec<f64> =
@@ -205,21 +220,33 @@ fn sift_table(
     (out, bins)
 }
 
-/// The model of the nominal errors that pass the gate (`(error, gated)` pairs).
+/// The model of the nominal errors that pass the gate (`(error, gated, kind)`): one for each
+/// kind of move when both have `rule.min_bin_samples`, else one for all.
 fn model_fit(
     sensor: &'static str,
     moves: usize,
-    errors: Vec<([f64; 3], bool)>,
+    errors: Vec<([f64; 3], bool, MoveKind)>,
     rule: &Rule,
 ) -> Result<ModelFit, CalibrateError> {
     let evidence = errors.len();
-    let kept: Vec<[f64; 3]> = errors.into_iter().filter(|e| !e.1).map(|e| e.0).collect();
-    let model = fit_sensor_model(&kept, rule.floors).ok_or(CalibrateError::TooFewEvidence {
-        sensor,
-        moves,
-        evidence: kept.len(),
-    })?;
-    Ok(ModelFit { model, moves, evidence, fitted: kept.len() })
+    let kept: Vec<([f64; 3], MoveKind)> =
+        errors.into_iter().filter(|e| !e.1).map(|e| (e.0, e.2)).collect();
+    let of_kind = |kind: MoveKind| -> Vec<[f64; 3]> {
+        kept.iter().filter(|e| e.1 == kind).map(|e| e.0).collect()
+    };
+    let (straight, turns) = (of_kind(MoveKind::Translation), of_kind(MoveKind::Rotation));
+    let fit = |errors: &[[f64; 3]]| fit_sensor_model(errors, rule.floors);
+    let enough = rule.min_bin_samples.max(2);
+    if straight.len() >= enough && turns.len() >= enough {
+        if let (Some(model), Some(on_rotation)) = (fit(&straight), fit(&turns)) {
+            let on_rotation = Some((on_rotation, turns.len()));
+            return Ok(ModelFit { model, on_rotation, moves, evidence, fitted: straight.len() });
+        }
+    }
+    let all: Vec<[f64; 3]> = kept.iter().map(|e| e.0).collect();
+    let model =
+        fit(&all).ok_or(CalibrateError::TooFewEvidence { sensor, moves, evidence: all.len() })?;
+    Ok(ModelFit { model, on_rotation: None, moves, evidence, fitted: all.len() })
 }
 
 /// Whether `error` lies beyond `k` σ of `model` on any axis (a non-finite error does).
@@ -325,6 +352,7 @@ mod tests {
             overlap_mm: x,
             nominal,
             gated: e.abs() > 50.0,
+            kind: MoveKind::Translation,
         };
         // 40 nominal well-overlapped samples of ±0.3 mm, 10 one-corner ones, half 5 mm off.
         let mut s = Samples { laser_moves: 41, vision_moves: 3, ..Samples::default() };
@@ -341,6 +369,7 @@ mod tests {
             inliers,
             nominal: true,
             gated: false,
+            kind: MoveKind::Translation,
         };
         s.vision = vec![v(0.5, 50), v(-0.5, 60), v(0.0, 2)];
         let cal = calibrate(&s, &UncertaintyTable::default(), &Default::default(), &rule).unwrap();
@@ -361,5 +390,52 @@ mod tests {
         s.vision.truncate(1);
         let e = calibrate(&s, &UncertaintyTable::default(), &Default::default(), &rule);
         assert!(e.unwrap_err().to_string().contains("SIFT: 1 of 3 moves"));
+    }
+
+    #[test]
+    fn each_kind_of_move_gets_its_model_when_there_are_enough() {
+        let rule = Rule::default();
+        let v = |e: f64, kind| VisionSample {
+            error: [e, 0.0, 0.0],
+            inliers: 50,
+            nominal: true,
+            gated: false,
+            kind,
+        };
+        let (t, r) = (MoveKind::Translation, MoveKind::Rotation);
+        let mut s = Samples { laser_moves: 2, vision_moves: 40, ..Samples::default() };
+        let laser = LaserSample {
+            error: [0.0; 3],
+            corners: 3,
+            overlap_mm: 800.0,
+            nominal: true,
+            gated: false,
+            kind: t,
+        };
+        s.laser = vec![laser, LaserSample { error: [0.2, 0.0, 0.0], ..laser }];
+        // SIFT: ±0.3 mm on 20 translations, −1.5 ± 0.3 mm on 20 rotations.
+        for k in 0..20 {
+            let e = if k % 2 == 0 { 0.3 } else { -0.3 };
+            s.vision.push(v(e, t));
+            s.vision.push(v(-1.5 + e, r));
+        }
+        let cal = calibrate(&s, &UncertaintyTable::default(), &Default::default(), &rule).unwrap();
+        let (on_turns, n) = cal.vision.on_rotation.unwrap();
+        assert_eq!((cal.vision.fitted, n), (20, 20));
+        assert!(cal.vision.model.tz_mm.mean.abs() < 1e-12, "{:?}", cal.vision.model);
+        assert!((on_turns.tz_mm.mean + 1.5).abs() < 1e-12, "{on_turns:?}");
+        // Each error is within 3 σ of its own kind's model: no outlier in the band.
+        assert_eq!(cal.vision_bins.iter().map(|b| b.outliers).sum::<usize>(), 0);
+        // Two TrICP samples: one model for all, none on rotations.
+        assert!(cal.laser.on_rotation.is_none() && cal.laser.fitted == 2);
+        let text = super::super::fragment(&cal, &s, "2026-12-13");
+        assert!(text.contains("[fusion.vision_on_rotation]"), "{text}");
+        assert!(!text.contains("[fusion.laser_on_rotation]"), "{text}");
+        // The fragment loads as the configuration's [fusion] tables.
+        let fusion: toml::Value = toml::from_str(&text).unwrap();
+        let params: crate::fusion::FusionParams = fusion["fusion"].clone().try_into().unwrap();
+        let loaded = params.vision_on_rotation.unwrap();
+        assert!((loaded.tz_mm.mean + 1.5).abs() < 1e-3, "{loaded:?}");
+        assert!((loaded.tz_mm.sigma - on_turns.tz_mm.sigma).abs() < 1e-3, "{loaded:?}");
     }
 }

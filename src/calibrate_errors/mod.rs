@@ -12,7 +12,9 @@
 //!   per axis (mean and standard deviation, σ at least 0.2 mm / 0.01°) over the *nominal*
 //!   samples: the full laser profile and the world's own texture, the conditions the robot works
 //!   in. The varied conditions below would measure their own failures, not the sensor's usual
-//!   error.
+//!   error. With 10 or more samples of each kind of move, the translations and the rotations
+//!   get a model each (`[fusion.laser]` and `[fusion.laser_on_rotation]`, as the paper fitted Tz
+//!   on translations and θ on rotations); with fewer, one model is fitted on all.
 //! - **The gate**: estimates the fusion's validation gate refuses (`[fusion] gate_sigmas` of
 //!   the odometry's model from the move's odometry: false matches) never reach the fusion, so
 //!   they are left out of the models and the tables alike. One wrong match in a dozen moves
@@ -44,6 +46,7 @@ pub use output::{date_of_unix_seconds, fragment, summary};
 
 use crate::daemon::ReplayError;
 use crate::experiment::ExperimentError;
+use crate::fusion::MoveKind;
 use crate::record::RecordError;
 use std::path::PathBuf;
 
@@ -59,6 +62,8 @@ pub struct LaserSample {
     pub nominal: bool,
     /// The fusion's gate refuses it (a false match): left out of every fit.
     pub gated: bool,
+    /// The kind of move (from its odometry).
+    pub kind: MoveKind,
 }
 
 /// One evidence estimate of SIFT against the truth.
@@ -72,6 +77,8 @@ pub struct VisionSample {
     pub nominal: bool,
     /// The fusion's gate refuses it (a false match): left out of every fit.
     pub gated: bool,
+    /// The kind of move (from its odometry).
+    pub kind: MoveKind,
 }
 
 /// What a calibration is fitted on.

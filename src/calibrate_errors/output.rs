@@ -4,9 +4,10 @@
 use super::fit::{Bin, Calibration, ModelFit};
 use super::Samples;
 use crate::experiment::table::Table;
-use crate::fusion::ErrorModel;
+use crate::fusion::{ErrorModel, SensorModel};
 
-/// The fragment: `[sim] world`, `[fusion.laser]`, `[fusion.vision]`, `[laser.uncertainty]`,
+/// The fragment: `[sim] world`, `[fusion.laser]`, `[fusion.vision]` (and their `_on_rotation`
+/// tables when fitted), `[laser.uncertainty]`,
 /// `[vision.uncertainty]`, each number with where it comes from; `date` as `YYYY-MM-DD`.
 pub fn fragment(cal: &Calibration, samples: &Samples, date: &str) -> String {
     let r = &cal.rule;
@@ -38,21 +39,19 @@ pub fn fragment(cal: &Calibration, samples: &Samples, date: &str) -> String {
         min = r.min_bin_samples,
     );
     for (name, key, fit) in [("TrICP", "laser", &cal.laser), ("SIFT", "vision", &cal.vision)] {
+        let which = if fit.on_rotation.is_some() { "translations " } else { "" };
         s += &format!(
-            "\n# {name}: {} of {} nominal moves gave evidence; fitted on the {} of them that \
-             pass the fusion's gate.\n[fusion.{key}]\n",
+            "\n# {name}: {} of {} nominal moves gave evidence; fitted on the {} {which}of them \
+             that pass the fusion's gate.\n[fusion.{key}]\n",
             fit.evidence, fit.moves, fit.fitted
         );
-        let m = &fit.model;
-        for (axis, unit, model) in
-            [("Tz", "mm", m.tz_mm), ("Ty", "mm", m.ty_mm), ("theta", "degrees", m.theta_deg)]
-        {
-            let key = match axis {
-                "Tz" => "tz_mm",
-                "Ty" => "ty_mm",
-                _ => "theta_deg",
-            };
-            s += &format!("# {axis} error, {unit}.\n{key} = {}\n", model_toml(&model));
+        s += &models_toml(&fit.model);
+        if let Some((m, n)) = &fit.on_rotation {
+            s += &format!(
+                "\n# {name} on rotations: fitted on the {n} rotations that pass the gate.\n\
+                 [fusion.{key}_on_rotation]\n"
+            );
+            s += &models_toml(m);
         }
     }
     let t = &cal.laser_table;
@@ -86,6 +85,20 @@ pub fn fragment(cal: &Calibration, samples: &Samples, date: &str) -> String {
     }
     s += &format!("# Kept: U without an estimate.\nno_evidence = {:.3}\n", v.no_evidence);
     s
+}
+
+/// The three axes' lines of a `[fusion.*]` table.
+fn models_toml(m: &SensorModel) -> String {
+    let axes = [
+        ("Tz", "mm", "tz_mm", m.tz_mm),
+        ("Ty", "mm", "ty_mm", m.ty_mm),
+        ("theta", "degrees", "theta_deg", m.theta_deg),
+    ];
+    axes.iter()
+        .map(|(axis, unit, key, model)| {
+            format!("# {axis} error, {unit}.\n{key} = {}\n", model_toml(model))
+        })
+        .collect()
 }
 
 fn model_toml(m: &ErrorModel) -> String {
@@ -140,20 +153,26 @@ pub fn summary(cal: &Calibration) -> String {
         "θ ° (mean ± σ)",
     ]);
     let pm = |m: ErrorModel, d: usize| format!("{:.d$} ± {:.d$}", m.mean, m.sigma);
-    let row = |name: &str, f: &ModelFit| {
-        let m = &f.model;
+    let row = |name: String, f: &ModelFit, m: &SensorModel, fitted: usize| {
         vec![
-            name.to_string(),
+            name,
             f.moves.to_string(),
             f.evidence.to_string(),
-            f.fitted.to_string(),
+            fitted.to_string(),
             pm(m.tz_mm, 3),
             pm(m.ty_mm, 3),
             pm(m.theta_deg, 4),
         ]
     };
-    models.push(row("TrICP", &cal.laser));
-    models.push(row("SIFT", &cal.vision));
+    for (name, f) in [("TrICP", &cal.laser), ("SIFT", &cal.vision)] {
+        match &f.on_rotation {
+            None => models.push(row(name.to_string(), f, &f.model, f.fitted)),
+            Some((m, n)) => {
+                models.push(row(format!("{name}, translations"), f, &f.model, f.fitted));
+                models.push(row(format!("{name}, rotations"), f, m, *n));
+            }
+        }
+    }
     let bins = |bins: &[Bin]| {
         let mut t = Table::new(&["bin", "key", "estimates", "outliers", "fitted", "was", "U"]);
         for b in bins {

@@ -7,7 +7,7 @@ use super::{CalibrateError, LaserSample, Samples, VisionSample};
 use crate::config::Config;
 use crate::daemon::{replay, ReplayedStep, STEP_TOPIC};
 use crate::experiment::stats::step_error;
-use crate::fusion::{gate, FusionParams};
+use crate::fusion::{gate, FusionParams, MoveKind};
 use crate::record::{Recorded, Recording};
 use dsloc_hal::Pose2;
 
@@ -63,6 +63,7 @@ fn add_step(
     };
     let truth = from.between(&to);
     let gated = |motion: &Pose2| gate(motion, &s.localized.guess, fusion).is_err();
+    let kind = MoveKind::of(&s.localized.guess);
     samples.laser_moves += 1;
     samples.vision_moves += 1;
     if let Ok(e) = &s.localized.laser.estimate {
@@ -73,6 +74,7 @@ fn add_step(
                 overlap_mm: e.overlap_length_mm,
                 nominal: true,
                 gated: gated(&e.motion),
+                kind,
             });
         }
     }
@@ -82,6 +84,7 @@ fn add_step(
             inliers: e.inliers,
             nominal: true,
             gated: gated(&e.motion),
+            kind,
         });
     }
     if accepted {

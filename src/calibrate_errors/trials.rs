@@ -9,7 +9,7 @@ use crate::experiment::runner::run_parallel;
 use crate::experiment::stats::step_error;
 use crate::experiment::walk::{walk, LaserOutcome, StepRecord, WalkParams};
 use crate::experiment::world::WorldText;
-use crate::fusion::{gate, FusionParams};
+use crate::fusion::{gate, FusionParams, MoveKind};
 use dsloc_hal::Pose2;
 use std::path::PathBuf;
 
@@ -112,6 +112,7 @@ pub fn trial_samples(plan: &TrialPlan) -> Result<Samples, CalibrateError> {
 /// The samples of one move; `nominal`: the world's own texture.
 fn add_step(samples: &mut Samples, step: &StepRecord, nominal: bool, fusion: &FusionParams) {
     let gated = |motion: &Pose2| gate(motion, &step.guess, fusion).is_err();
+    let kind = MoveKind::of(&step.guess);
     let laser_sample = |o: &LaserOutcome, nominal| {
         let reading = o.reading.filter(|_| o.usable)?;
         Some(LaserSample {
@@ -120,6 +121,7 @@ fn add_step(samples: &mut Samples, step: &StepRecord, nominal: bool, fusion: &Fu
             overlap_mm: o.overlap_length_mm,
             nominal,
             gated: gated(&reading.motion),
+            kind,
         })
     };
     if let Some(laser) = &step.laser {
@@ -135,6 +137,7 @@ fn add_step(samples: &mut Samples, step: &StepRecord, nominal: bool, fusion: &Fu
             inliers: vision.inliers,
             nominal,
             gated: gated(&r.motion),
+            kind,
         }));
     }
 }

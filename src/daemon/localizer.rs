@@ -5,7 +5,7 @@
 
 use crate::config::Config;
 use crate::fusion::{
-    fuse, gate, Evidence, FusedEstimate, FusionError, FusionParams, Gated, Source,
+    fuse, gate, Evidence, FusedEstimate, FusionError, FusionParams, Gated, MoveKind, Source,
 };
 use crate::laser::tricp::ModelTree;
 use crate::laser::{laser_step, LaserEvidence, LaserFailure, LaserParams, Profile};
@@ -138,7 +138,7 @@ impl Localizer {
         let t0 = Instant::now();
         let (evidence, fused) = if self.started {
             let evidence = step_evidence(&laser, &vision, guess, &self.fusion_params);
-            let fused = fuse(&evidence.evidence, &self.fusion_params);
+            let fused = fuse(&evidence.evidence, MoveKind::of(&guess), &self.fusion_params);
             (evidence, fused)
         } else {
             // The first view (or the first after a re-anchoring): nothing to fuse yet.

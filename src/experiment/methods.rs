@@ -5,7 +5,7 @@
 
 use super::walk::{Reading, StepRecord};
 use crate::daemon::gated_evidence;
-use crate::fusion::{fuse, FusionParams};
+use crate::fusion::{fuse, FusionParams, MoveKind};
 use dsloc_hal::Pose2;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -72,7 +72,7 @@ pub fn fused(
 ) -> MethodEstimate {
     let pair = |r: Option<Reading>| r.map(|r| (r.motion, r.uncertainty));
     let evidence = gated_evidence(pair(laser), pair(vision), odometry, params).evidence;
-    match fuse(&evidence, params) {
+    match fuse(&evidence, MoveKind::of(&odometry), params) {
         Ok(f) => MethodEstimate { motion: Some(f.motion), uncertainty: f.tz.frame_mass },
         Err(_) => MethodEstimate::NONE,
     }

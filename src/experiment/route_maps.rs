@@ -4,7 +4,7 @@
 use super::methods::Method;
 use super::walk::Reading;
 use crate::daemon::gated_evidence;
-use crate::fusion::{fuse, FusionParams};
+use crate::fusion::{fuse, FusionParams, MoveKind};
 use crate::laser::Profile;
 use crate::map::{write_picture, FeatureMap, LaserMap, MapError, MapParams, Panel, PictureStyle};
 use crate::vision::StereoView;
@@ -111,7 +111,7 @@ impl RouteMaps {
         let pair = |r: Option<Reading>| r.map(|r| (r.motion, r.uncertainty));
         let evidence =
             gated_evidence(pair(seen.laser), pair(seen.vision), seen.odometry, params).evidence;
-        let fused = fuse(&evidence, params);
+        let fused = fuse(&evidence, MoveKind::of(&seen.odometry), params);
         let odometry = seen.odometry;
         let [f, l, s] = &mut self.tracks;
         let (profile, view) = (seen.profile, seen.view);

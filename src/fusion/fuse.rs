@@ -4,7 +4,7 @@
 //! uses one grid over (Tz, Ty, θ).
 
 use super::dempster::{combine_all, CombineError, MassError, MassFunction};
-use super::params::{ErrorModel, FusionMode, FusionParams, SensorModel};
+use super::params::{ErrorModel, FusionMode, FusionParams, MoveKind, SensorModel};
 use dsloc_hal::Pose2;
 use nalgebra::Matrix3;
 
@@ -67,8 +67,12 @@ pub enum FusionError {
     Mass(#[from] MassError),
 }
 
-/// Fuse the evidence about one move.
-pub fn fuse(evidence: &[Evidence], params: &FusionParams) -> Result<FusedEstimate, FusionError> {
+/// Fuse the evidence about one move of `kind` (each sensor's error model on such moves).
+pub fn fuse(
+    evidence: &[Evidence],
+    kind: MoveKind,
+    params: &FusionParams,
+) -> Result<FusedEstimate, FusionError> {
     let mut used = Vec::new();
     for e in evidence {
         let m = e.motion;
@@ -88,20 +92,12 @@ pub fn fuse(evidence: &[Evidence], params: &FusionParams) -> Result<FusedEstimat
         return Err(FusionError::NoEvidence);
     }
     let sources: Vec<(Evidence, SensorModel)> =
-        used.iter().map(|e| (*e, model_of(e.source, params))).collect();
+        used.iter().map(|e| (*e, params.model(e.source, kind))).collect();
     let (motion, tz, theta, covariance) = match params.mode {
         FusionMode::Paper => paper(&sources, params)?,
         FusionMode::Joint => joint(&sources, params)?,
     };
     Ok(FusedEstimate { motion, tz, theta, sources: used, covariance })
-}
-
-fn model_of(source: Source, params: &FusionParams) -> SensorModel {
-    match source {
-        Source::Laser => params.laser,
-        Source::Vision => params.vision,
-        Source::Odometry => params.odometry.model,
-    }
 }
 
 /// Evenly spaced candidates covering every source's unbiased estimate ± margin·σ, on the
@@ -154,8 +150,8 @@ fn fuse_axis(
         .collect::<Result<Vec<_>, _>>()?;
     let combined = combine_all(&masses)?;
     let (winner, winner_mass) = combined.mass.best().ok_or(FusionError::NoEvidence)?;
-    let best = axis.value(winner);
     let singles = combined.mass.singletons();
+    let best = axis.value(winner) + axis.step * peak_offset(singles, winner);
     let total: f64 = singles.iter().sum();
     let spread: f64 =
         singles.iter().enumerate().map(|(i, m)| m * (axis.value(i) - best).powi(2)).sum();
@@ -167,6 +163,24 @@ fn fuse_axis(
         candidates: axis.count,
     };
     Ok((best, decision, variance))
+}
+
+/// Where between its neighbours the mass peaks at candidate `i`, in steps (−½..½): the vertex
+/// of the parabola through the three log masses, exact for a Gaussian peak. The grid's spacing
+/// would otherwise round every fused estimate to a candidate.
+fn peak_offset(masses: &[f64], i: usize) -> f64 {
+    let at = |k: Option<usize>| k.and_then(|k| masses.get(k)).copied().filter(|m| *m > 0.0);
+    let (Some(a), Some(b), Some(c)) = (at(i.checked_sub(1)), at(Some(i)), at(i.checked_add(1)))
+    else {
+        return 0.0;
+    };
+    let (la, lb, lc) = (a.ln(), b.ln(), c.ln());
+    let curvature = la - 2.0 * lb + lc;
+    if curvature < 0.0 {
+        (0.5 * (la - lc) / curvature).clamp(-0.5, 0.5)
+    } else {
+        0.0
+    }
 }
 
 fn paper(

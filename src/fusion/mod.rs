@@ -8,4 +8,4 @@ pub mod params;
 
 pub use fuse::{fuse, Decision, Evidence, FusedEstimate, FusionError, Source};
 pub use gate::{gate, Gated};
-pub use params::{ErrorModel, FusionMode, FusionParams, OdometrySource, SensorModel};
+pub use params::{ErrorModel, FusionMode, FusionParams, MoveKind, OdometrySource, SensorModel};

@@ -1,8 +1,35 @@
 //! The fusion's parameters (`[fusion]`): each sensor's error model (paper, Steps 3–4), the
 //! candidate grid (Step 2) and the mode.
 
+use super::Source;
 use dsloc_hal::problems::Problems;
+use dsloc_hal::Pose2;
 use serde::{Deserialize, Serialize};
+
+/// The two kinds of step the robot makes (paper, section 2): it translates along Z or turns in
+/// place. A sensor errs differently on each: the paper fitted its Tz models on translations
+/// and its θ models on rotations, and SIFT's Tz on a turn in place, for one, has a bias of its
+/// own.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum MoveKind {
+    Translation,
+    Rotation,
+}
+
+impl MoveKind {
+    /// A move whose odometry turns by this much or more is a rotation: half the smallest the
+    /// paper's robot makes (10°), far beyond a translation's heading drift.
+    pub const ROTATION_DEG: f64 = 5.0;
+
+    /// The kind of the move whose odometry (or command) is `motion`.
+    pub fn of(motion: &Pose2) -> MoveKind {
+        if motion.theta_rad.to_degrees().abs() >= Self::ROTATION_DEG {
+            MoveKind::Rotation
+        } else {
+            MoveKind::Translation
+        }
+    }
+}
 
 /// A Gaussian model of a sensor's error on one axis: estimate − truth ~ N(mean, sigma).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -110,6 +137,13 @@ pub struct FusionParams {
     pub laser: SensorModel,
     /// SIFT's error model (paper, Step 4: Tz μ 7 mm σ 10 mm, θ μ 0.1° σ 1.7°).
     pub vision: SensorModel,
+    /// TrICP's error model on rotations, when it differs from `laser` (which then holds on
+    /// translations); `None`: `laser` on every move.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub laser_on_rotation: Option<SensorModel>,
+    /// SIFT's error model on rotations, as `laser_on_rotation`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub vision_on_rotation: Option<SensorModel>,
     pub odometry: OdometrySource,
 }
 
@@ -132,6 +166,8 @@ impl Default for FusionParams {
                 ty_mm: ErrorModel::new(0.0, 10.0),
                 theta_deg: ErrorModel::new(0.1, 1.7),
             },
+            laser_on_rotation: None,
+            vision_on_rotation: None,
             odometry: OdometrySource {
                 enabled: false,
                 uncertainty: 0.7,
@@ -146,6 +182,16 @@ impl Default for FusionParams {
 }
 
 impl FusionParams {
+    /// The error model of `source` on a move of `kind`.
+    pub fn model(&self, source: Source, kind: MoveKind) -> SensorModel {
+        let on_rotation = |m: Option<SensorModel>| m.filter(|_| kind == MoveKind::Rotation);
+        match source {
+            Source::Laser => on_rotation(self.laser_on_rotation).unwrap_or(self.laser),
+            Source::Vision => on_rotation(self.vision_on_rotation).unwrap_or(self.vision),
+            Source::Odometry => self.odometry.model,
+        }
+    }
+
     pub fn validate(&self, key_prefix: &str) -> Vec<(String, String)> {
         let mut p = Problems::new(key_prefix);
         let pos = |v: f64| v.is_finite() && v > 0.0;
@@ -157,6 +203,12 @@ impl FusionParams {
         p.check("gate_sigmas", g == 0.0 || (g.is_finite() && g >= 2.0), "must be 0 (off) or >= 2");
         self.laser.check(&mut p, "laser");
         self.vision.check(&mut p, "vision");
+        if let Some(m) = &self.laser_on_rotation {
+            m.check(&mut p, "laser_on_rotation");
+        }
+        if let Some(m) = &self.vision_on_rotation {
+            m.check(&mut p, "vision_on_rotation");
+        }
         let u = self.odometry.uncertainty;
         p.check("odometry.uncertainty", (0.0..=1.0).contains(&u), "must be in [0, 1]");
         self.odometry.model.check(&mut p, "odometry.model");
@@ -175,5 +227,31 @@ mod tests {
         assert_eq!(ErrorModel::fit(&[5.0, 5.0], 0.5), Some(ErrorModel::new(5.0, 0.5)));
         assert_eq!(ErrorModel::fit(&[1.0], 0.1), None);
         assert!(FusionParams::default().validate("fusion").is_empty());
+    }
+
+    #[test]
+    fn a_rotation_model_holds_on_rotations_only() {
+        let mut p = FusionParams::default();
+        let turn = Pose2::new(0.0, 0.0, 30f64.to_radians());
+        let straight = Pose2::new(500.0, 3.0, 1f64.to_radians());
+        assert_eq!(MoveKind::of(&turn), MoveKind::Rotation);
+        assert_eq!(MoveKind::of(&straight), MoveKind::Translation);
+        assert_eq!(MoveKind::of(&Pose2::new(0.0, 0.0, -10f64.to_radians())), MoveKind::Rotation);
+        // Without one, the sensor's model holds on both kinds.
+        assert_eq!(p.model(Source::Vision, MoveKind::Rotation), p.vision);
+        let on_rotation = SensorModel {
+            tz_mm: ErrorModel::new(-0.5, 0.5),
+            ty_mm: ErrorModel::new(0.0, 1.0),
+            theta_deg: ErrorModel::new(0.0, 0.02),
+        };
+        p.vision_on_rotation = Some(on_rotation);
+        assert_eq!(p.model(Source::Vision, MoveKind::Rotation), on_rotation);
+        assert_eq!(p.model(Source::Vision, MoveKind::Translation), p.vision);
+        assert_eq!(p.model(Source::Laser, MoveKind::Rotation), p.laser);
+        p.vision_on_rotation =
+            Some(SensorModel { tz_mm: ErrorModel::new(0.0, 0.0), ..on_rotation });
+        let problems = p.validate("fusion");
+        assert_eq!(problems.len(), 1, "{problems:?}");
+        assert_eq!(problems[0].0, "fusion.vision_on_rotation.tz_mm.sigma");
     }
 }

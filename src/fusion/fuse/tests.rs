@@ -14,7 +14,7 @@ fn one_source_passes_through_less_its_bias() {
         let p = params(mode);
         let laser = evidence(Source::Laser, 516.0, 3.0, 20.2, 0.2);
         let vision = evidence(Source::Vision, 900.0, 0.0, 5.0, 1.0); // no evidence
-        let f = fuse(&[laser, vision], &p).unwrap();
+        let f = fuse(&[laser, vision], MoveKind::Translation, &p).unwrap();
         assert_eq!(f.sources, vec![laser]);
         let step = if mode == FusionMode::Paper { 0.5 } else { 2.0 };
         assert!((f.motion.z_mm - 500.0).abs() <= step, "{mode:?}: {:?}", f.motion);
@@ -29,8 +29,8 @@ fn no_evidence_at_all_is_an_error() {
     let p = FusionParams::default();
     let a = evidence(Source::Laser, 500.0, 0.0, 0.0, 1.0);
     let b = evidence(Source::Vision, 500.0, 0.0, 0.0, 1.0);
-    assert_eq!(fuse(&[a, b], &p), Err(FusionError::NoEvidence));
-    assert_eq!(fuse(&[], &p), Err(FusionError::NoEvidence));
+    assert_eq!(fuse(&[a, b], MoveKind::Translation, &p), Err(FusionError::NoEvidence));
+    assert_eq!(fuse(&[], MoveKind::Translation, &p), Err(FusionError::NoEvidence));
 }
 
 #[test]
@@ -38,11 +38,14 @@ fn bad_evidence_is_named() {
     let p = FusionParams::default();
     let nan = evidence(Source::Vision, f64::NAN, 0.0, 0.0, 0.2);
     assert!(matches!(
-        fuse(&[nan], &p),
+        fuse(&[nan], MoveKind::Translation, &p),
         Err(FusionError::BadEvidence { sensor: Source::Vision, .. })
     ));
     let u = evidence(Source::Laser, 1.0, 0.0, 0.0, 1.5);
-    assert!(matches!(fuse(&[u], &p), Err(FusionError::BadEvidence { sensor: Source::Laser, .. })));
+    assert!(matches!(
+        fuse(&[u], MoveKind::Translation, &p),
+        Err(FusionError::BadEvidence { sensor: Source::Laser, .. })
+    ));
 }
 
 #[test]
@@ -51,7 +54,7 @@ fn agreeing_sensors_give_the_agreed_move_with_a_smaller_spread() {
     // Both estimates carry their paper biases on top of a true 500 mm, 0.3° move.
     let laser = evidence(Source::Laser, 516.0, 0.0, 0.5, 0.2);
     let vision = evidence(Source::Vision, 507.0, 0.0, 0.4, 0.2);
-    let f = fuse(&[laser, vision], &p).unwrap();
+    let f = fuse(&[laser, vision], MoveKind::Translation, &p).unwrap();
     assert!((f.motion.z_mm - 500.0).abs() <= 0.5, "{:?}", f.motion);
     assert!((f.motion.theta_rad.to_degrees() - 0.3).abs() <= 0.03, "{:?}", f.motion);
     // m(Θ) = U1·U2/(1 − K): less than either sensor's.
@@ -68,9 +71,9 @@ fn the_surer_sensor_wins_a_disagreement() {
     let p = FusionParams::default();
     let laser = |u| evidence(Source::Laser, 516.0, 0.0, 0.2, u); // unbiased 500 mm
     let vision = |u| evidence(Source::Vision, 547.0, 0.0, 0.1, u); // unbiased 540 mm
-    let f = fuse(&[laser(0.2), vision(0.9)], &p).unwrap();
+    let f = fuse(&[laser(0.2), vision(0.9)], MoveKind::Translation, &p).unwrap();
     assert!((f.motion.z_mm - 500.0).abs() <= 0.5, "{:?}", f.motion);
-    let g = fuse(&[laser(0.5), vision(0.05)], &p).unwrap();
+    let g = fuse(&[laser(0.5), vision(0.05)], MoveKind::Translation, &p).unwrap();
     assert!((g.motion.z_mm - 540.0).abs() <= 0.5, "{:?}", g.motion);
     // Two far-apart peaks: the fused spread says so.
     assert!(g.covariance[(0, 0)].sqrt() > 10.0, "{}", g.covariance[(0, 0)].sqrt());
@@ -80,8 +83,8 @@ fn the_surer_sensor_wins_a_disagreement() {
 fn joint_and_paper_modes_agree_on_a_plain_case() {
     let laser = evidence(Source::Laser, 716.0, 12.0, 30.2, 0.2);
     let vision = evidence(Source::Vision, 709.0, 8.0, 30.3, 0.4);
-    let a = fuse(&[laser, vision], &params(FusionMode::Paper)).unwrap();
-    let b = fuse(&[laser, vision], &params(FusionMode::Joint)).unwrap();
+    let a = fuse(&[laser, vision], MoveKind::Translation, &params(FusionMode::Paper)).unwrap();
+    let b = fuse(&[laser, vision], MoveKind::Translation, &params(FusionMode::Joint)).unwrap();
     assert!(b.tz.candidates <= FusionParams::default().max_joint_candidates);
     assert!((a.motion.z_mm - b.motion.z_mm).abs() < 2.5, "{:?} vs {:?}", a.motion, b.motion);
     assert!((a.motion.y_mm - b.motion.y_mm).abs() < 4.0, "{:?} vs {:?}", a.motion, b.motion);
@@ -97,7 +100,35 @@ fn odometry_is_a_third_source_when_enabled() {
     let mut p = FusionParams::default();
     p.odometry.enabled = true;
     let odo = evidence(Source::Odometry, 500.0, 0.0, 0.0, p.odometry.uncertainty);
-    let f = fuse(&[odo], &p).unwrap();
+    let f = fuse(&[odo], MoveKind::Translation, &p).unwrap();
     assert_eq!(f.sources.len(), 1);
     assert!((f.motion.z_mm - 500.0).abs() <= 0.5);
+}
+
+#[test]
+fn the_winner_is_placed_between_candidates() {
+    // One Gaussian source off the candidate lattice: the fused value is its unbiased estimate,
+    // not the nearest candidate.
+    let p = FusionParams { resolution_mm: 0.5, resolution_deg: 0.02, ..FusionParams::default() };
+    let laser = evidence(Source::Laser, 516.13, 0.0, 20.207, 0.2);
+    let f = fuse(&[laser], MoveKind::Rotation, &p).unwrap();
+    assert!((f.motion.z_mm - 500.13).abs() < 1e-6, "{:?}", f.motion);
+    assert!((f.motion.theta_rad.to_degrees() - 20.007).abs() < 1e-6, "{:?}", f.motion);
+}
+
+#[test]
+fn on_a_rotation_each_sensor_is_taken_by_its_rotation_model() {
+    let mut p = FusionParams { resolution_mm: 0.1, ..FusionParams::default() };
+    let turn = SensorModel {
+        tz_mm: ErrorModel::new(-2.0, 6.0),
+        ty_mm: ErrorModel::new(0.0, 6.0),
+        theta_deg: ErrorModel::new(0.0, 2.0),
+    };
+    p.laser_on_rotation = Some(turn);
+    let laser = evidence(Source::Laser, 3.0, 0.0, 30.0, 0.2);
+    let on_turn = fuse(&[laser], MoveKind::Rotation, &p).unwrap();
+    let on_straight = fuse(&[laser], MoveKind::Translation, &p).unwrap();
+    // Less the rotation model's bias (−2 mm) on a turn, the translation model's (16 mm) else.
+    assert!((on_turn.motion.z_mm - 5.0).abs() < 1e-6, "{:?}", on_turn.motion);
+    assert!((on_straight.motion.z_mm + 13.0).abs() < 1e-6, "{:?}", on_straight.motion);
 }
