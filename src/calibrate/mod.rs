@@ -1,12 +1,23 @@
 //! Calibration tools (issue 8): `dsloc calibrate stereo`, the stereo pair from chessboard
-//! images, as pure functions over plain parameter structs (the CLI in `cli/calibrate.rs`).
+//! images, and `dsloc calibrate laser`, the range finder's laser plane from images of the laser
+//! line on a chessboard, as pure functions over plain parameter structs (the CLI in
+//! `cli/calibrate.rs`).
 //!
-//! Image layout: `DIR/left/NAME.png` and `DIR/right/NAME.png`, one view pair per file name,
-//! in name order ([`layout`]). [`simulate`] renders such pairs from the simulator.
+//! Image layouts: `DIR/left/NAME.png` and `DIR/right/NAME.png`, one view pair per file name,
+//! in name order ([`layout`]); for the laser, `DIR/off/NAME.png` (laser off) and
+//! `DIR/on/NAME.png` (laser on) ([`laser_layout`]). [`simulate`] and [`laser_simulate`] render
+//! such images from the simulator.
 
 pub mod corners;
 pub mod error;
 pub mod fragment;
+pub mod laser;
+pub mod laser_error;
+mod laser_fit;
+pub mod laser_fragment;
+pub mod laser_layout;
+pub mod laser_simulate;
+mod laser_view;
 pub mod layout;
 pub mod simulate;
 mod solve;
@@ -14,6 +25,15 @@ pub mod stereo;
 
 pub use error::StereoCalibError;
 pub use fragment::fragment;
+pub use laser::{
+    calibrate_laser, calibrate_laser_dir, LaserCalibParams, LaserCalibReport, LaserViewResidual,
+};
+pub use laser_error::LaserCalibError;
+pub use laser_fragment::laser_fragment;
+pub use laser_layout::{read_laser_views, write_laser_views, LaserView};
+pub use laser_simulate::{
+    calibration_exposure, default_laser_board_poses, render_laser_board_views,
+};
 pub use layout::{read_pairs, write_pairs, ImagePair};
 pub use simulate::{default_board_poses, render_board_views, BoardPose};
 pub use stereo::{

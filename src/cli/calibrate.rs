@@ -1,4 +1,5 @@
-//! `dsloc calibrate stereo` (the stereo pair from chessboard images) and
+//! `dsloc calibrate stereo` (the stereo pair from chessboard images), `dsloc calibrate laser`
+//! (the laser plane from images of the laser line on a chessboard) and
 //! `dsloc calibrate sim-views` (such images from the simulator); the logic is in
 //! `crate::calibrate`.
 
@@ -11,6 +12,8 @@ use anyhow::{bail, Context};
 use dsloc_hal::sim::board::BoardSpec;
 use std::path::PathBuf;
 
+mod laser;
+
 /// The calibration tools.
 #[derive(Debug, clap::Subcommand)]
 pub(super) enum CalibrateCommand {
@@ -21,6 +24,11 @@ pub(super) enum CalibrateCommand {
     /// Render chessboard views from the simulator in the layout `calibrate stereo` reads, seen
     /// by the configuration's stereo calibration (distorted and unrectified if it says so).
     SimViews(SimViewsArgs),
+    /// Calibrate the laser plane from laser-camera images of a chessboard crossed by the laser
+    /// line, DIR/off/NAME.png (laser off) and DIR/on/NAME.png (laser on); print each view's
+    /// stripe points and residual (mm) and the rejected views; write a
+    /// [calibration.laser.laser_plane] fragment.
+    Laser(laser::LaserArgs),
 }
 
 /// `dsloc calibrate stereo`.
@@ -59,20 +67,30 @@ pub(super) struct SimViewsArgs {
     /// Inner corners of the board, COLSxROWS.
     #[arg(long, default_value = "9x6")]
     board: String,
-    /// Side of a square, mm.
-    #[arg(long, default_value_t = 50.0)]
-    square: f64,
+    /// Side of a square, mm (default 50 for the stereo pair, 30 for the laser camera).
+    #[arg(long)]
+    square: Option<f64>,
+    /// The camera whose views to render: the stereo pair (left/, right/) or the laser camera
+    /// (off/, on/, for `calibrate laser`).
+    #[arg(long, value_enum, default_value = "stereo")]
+    camera: laser::SimCamera,
 }
 
 pub(super) fn run(command: &CalibrateCommand) -> anyhow::Result<()> {
     match command {
         CalibrateCommand::Stereo(args) => stereo(args),
-        CalibrateCommand::SimViews(args) => sim_views(args),
+        CalibrateCommand::SimViews(args) => match args.camera {
+            laser::SimCamera::Stereo => sim_views(args),
+            laser::SimCamera::Laser => {
+                laser::sim_views(&args.out, &args.config, &args.board, args.square.unwrap_or(30.0))
+            }
+        },
+        CalibrateCommand::Laser(args) => laser::laser(args),
     }
 }
 
 /// `COLSxROWS` (or `COLS×ROWS`) as two counts.
-fn parse_board(text: &str) -> anyhow::Result<(u32, u32)> {
+pub(super) fn parse_board(text: &str) -> anyhow::Result<(u32, u32)> {
     let parts: Vec<&str> = text.split(['x', 'X', '×']).map(str::trim).collect();
     match parts.as_slice() {
         [c, r] => match (c.parse(), r.parse()) {
@@ -141,7 +159,7 @@ fn sim_views(args: &SimViewsArgs) -> anyhow::Result<()> {
         name: "calibration board".into(),
         cols,
         rows,
-        square_mm: args.square,
+        square_mm: args.square.unwrap_or(50.0),
         margin_mm: None,
         center_mm: [0.0; 3],
         yaw_deg: 0.0,

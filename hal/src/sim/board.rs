@@ -1,5 +1,6 @@
 //! Calibration chessboards in the world: flat boards with a full 3-D pose, drawn by the cameras
-//! (not by the laser range finder) with the square pattern evaluated analytically.
+//! with the square pattern evaluated analytically, and lit by the laser line where the laser
+//! plane meets them (for `dsloc calibrate laser`).
 //!
 //! The board frame is a camera-like frame: x along the board's columns, y along its rows,
 //! z the board's normal, pointing away from a viewer who sees the pattern as laid out (top-left
@@ -231,3 +232,20 @@ pub(crate) fn nearer_board_hit(
 
 #[cfg(test)]
 mod tests;
+
+/// Whether a board lies between `origin` and `target` (map frame), nearer than the target by
+/// more than `tolerance_mm`: the camera does not see a laser spot hidden behind a board.
+pub(crate) fn board_blocks(
+    boards: &[Board],
+    origin: &Vector3<f64>,
+    target: &Vector3<f64>,
+    tolerance_mm: f64,
+) -> bool {
+    let d = target - origin;
+    let dist = d.norm();
+    if dist < 1e-9 {
+        return false;
+    }
+    let dir = d / dist;
+    boards.iter().any(|b| b.intersect(origin, &dir, dist - tolerance_mm).is_some())
+}

@@ -1,5 +1,6 @@
 //! The simulated laser structured-light range finder: the dim band-pass view of the world
-//! plus the laser stripe, rendered from the geometry. Perception has to find the stripe in
+//! (calibration boards included) plus the laser stripe, on the world and on boards, rendered
+//! from the geometry. Perception has to find the stripe in
 //! the pixels: nothing here hands it points.
 //!
 //! The fan is sampled densely in the calibrated laser plane from the emitter; each ray's
@@ -9,6 +10,7 @@
 //! interpolated per integer column, so the stripe centre in a column is where the geometry
 //! puts it rather than where the nearest ray happened to land.
 
+use super::board::{board_blocks, nearer_board_hit};
 pub use super::laser_params::LaserSimParams;
 use super::raycast::{Hit, RayCaster, Surface};
 use super::render::{
@@ -78,7 +80,16 @@ pub fn laser_fan(
         .map(|i| {
             let a = -half + 2.0 * half * i as f64 / (count - 1) as f64;
             let dir = f * a.cos() + l * a.sin();
-            caster.cast_within(&dir, params.max_range_mm).map(|h| LaserHit {
+            let hit = caster.cast_within(&dir, params.max_range_mm);
+            // Boards are lit where they are nearer than the world (worlds without boards skip
+            // this, so their fans do not change).
+            let hit = if world.boards.is_empty() {
+                hit
+            } else {
+                nearer_board_hit(&world.boards, &e, &dir, hit)
+                    .filter(|h| h.distance_mm < params.max_range_mm)
+            };
+            hit.map(|h| LaserHit {
                 point: h.point,
                 range_mm: h.distance_mm,
                 surface: h.surface,
@@ -183,7 +194,11 @@ fn visible_stripe(
             if pc.z < 1.0 || (pc.x * pc.x + pc.y * pc.y) / (pc.z * pc.z) > r2_max {
                 return None;
             }
-            if !camera.sees(&h.point, 1.0 + 0.002 * pc.coords.norm()) {
+            let tolerance = 1.0 + 0.002 * pc.coords.norm();
+            if !camera.sees(&h.point, tolerance) {
+                return None;
+            }
+            if board_blocks(&world.boards, &wfc.translation.vector, &h.point, tolerance) {
                 return None;
             }
             let px = k.project(&pc.coords)?;

@@ -23,7 +23,7 @@ pub enum Surface {
     /// The bottom cap of a closed object raised off the floor.
     Bottom(usize),
     /// A calibration chessboard, by index into [`World::boards`]; its surface coordinates are
-    /// the board's `(x, y)` from the centre of the corner grid. Only the cameras see boards.
+    /// the board's `(x, y)` from the centre of the corner grid. The cameras see boards and the laser lights them.
     Board(usize),
 }
 

@@ -140,3 +140,39 @@ fn a_nearer_wall_hides_the_board() {
     );
     assert!(i32::from(a).abs_diff(i32::from(b)) < 5, "{a} {b}");
 }
+
+#[test]
+fn the_laser_line_falls_on_a_board_where_the_plane_meets_it() {
+    use crate::sim::laser::{laser_fan, render_laser, LaserSimParams};
+    let mut world = World::from_toml_str("name = \"empty\"\n", "empty.toml").unwrap();
+    let rig = crate::sim::default_rig();
+    let params = LaserSimParams::default();
+    let pose = Pose2::default();
+    // An empty world: the horizontal laser plane meets nothing.
+    assert!(laser_fan(&world, &rig.laser, &params, &pose).1.iter().all(Option::is_none));
+    let upright = BoardSpec {
+        center_mm: [800.0, 0.0, 170.0],
+        yaw_deg: 0.0,
+        pitch_deg: 0.0,
+        roll_deg: 0.0,
+        ..spec()
+    };
+    world.boards = vec![Board::new(upright)];
+    let (_, hits) = laser_fan(&world, &rig.laser, &params, &pose);
+    let lit: Vec<_> = hits.iter().flatten().collect();
+    assert!(lit.len() > 50, "{} rays on the board", lit.len());
+    for h in &lit {
+        assert_eq!(h.surface, Surface::Board(0));
+        assert!((h.point.x - 800.0).abs() < 1e-6 && (h.point.z - 150.0).abs() < 1e-6, "{h:?}");
+    }
+    // The camera sees the stripe where the board point at 150 mm projects.
+    let (on, off) = render_laser(&world, &rig.laser, &params, &pose, 0);
+    let off = off.unwrap();
+    let cam = rig.laser.mount.robot_from_camera().inverse();
+    let px = rig.laser.intrinsics.project(&(cam * nalgebra::Point3::new(800.0, 0.0, 150.0)).coords);
+    let (u, v) = (px.unwrap().x.round() as u32, px.unwrap().y);
+    let diff = |r: u32| i32::from(on.get(u, r).unwrap()) - i32::from(off.get(u, r).unwrap());
+    let brightest = (0..on.height()).max_by_key(|&r| diff(r)).unwrap();
+    assert!((f64::from(brightest) - v).abs() <= 1.0, "stripe at row {brightest}, expected {v}");
+    assert!(diff(brightest) > 100, "{}", diff(brightest));
+}

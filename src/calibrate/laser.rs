@@ -1,0 +1,258 @@
+//! `calibrate laser`: the laser plane of the range finder, in the laser camera's frame, from
+//! views of a chessboard crossed by the laser line. Per view: the board's pose from its
+//! corners in the laser-off image (PnP with the configured intrinsics), the stripe from the
+//! pipeline's own extractor on the laser-on/laser-off pair, each stripe pixel's undistorted ray
+//! met with the board plane (inside the square pattern only). One robust plane through all
+//! views' points, views far off it rejected.
+
+use super::laser_error::LaserCalibError;
+use super::laser_fit::{fit_plane, fit_plane_trimmed, PlaneFit};
+use super::laser_layout::{read_laser_views, LaserView};
+use super::laser_view::{board_points_in_view, ViewOutcome};
+use super::stereo::RejectedView;
+use crate::laser::stripe::StripeParams;
+use dsloc_hal::{Intrinsics, LaserPlane};
+use nalgebra::Vector3;
+use std::path::Path;
+
+/// The board, the camera and the rules of a laser-plane calibration.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LaserCalibParams {
+    /// Inner corners along a board row.
+    pub cols: u32,
+    /// Inner corners along a board column.
+    pub rows: u32,
+    /// Side of one square, mm (sets the plane's distance).
+    pub square_mm: f64,
+    /// The laser camera's intrinsics and distortion (`[calibration.laser.intrinsics]`).
+    pub intrinsics: Intrinsics,
+    /// Stripe extraction, as the pipeline does it (`[laser.stripe]`).
+    pub stripe: StripeParams,
+    /// Fewest usable views (two boards at different tilts or distances determine the plane).
+    pub min_views: usize,
+    /// Fewest stripe points on the board for a view to count.
+    pub min_points: usize,
+    /// A view whose RMS distance from the plane exceeds this many times the median...
+    pub outlier_factor: f64,
+    /// ... and this many mm is an outlier.
+    pub outlier_floor_mm: f64,
+    /// The points must lie at least this far (RMS, mm) from their best line.
+    pub min_line_spread_mm: f64,
+}
+
+impl LaserCalibParams {
+    /// Parameters for a `cols × rows` board of `square_mm` squares seen by a camera of
+    /// `intrinsics`: the default stripe extraction, at least 3 views of 20 points, outliers
+    /// above 3 × the median residual (and 0.5 mm), points spread 20 mm off one line.
+    pub fn new(cols: u32, rows: u32, square_mm: f64, intrinsics: Intrinsics) -> Self {
+        LaserCalibParams {
+            cols,
+            rows,
+            square_mm,
+            intrinsics,
+            stripe: StripeParams::default(),
+            min_views: 3,
+            min_points: 20,
+            outlier_factor: 3.0,
+            outlier_floor_mm: 0.5,
+            min_line_spread_mm: 20.0,
+        }
+    }
+
+    fn check(&self) -> Result<(), LaserCalibError> {
+        let bad = |key: &str, reason: String| {
+            Err(LaserCalibError::InvalidParams { key: key.into(), reason })
+        };
+        if self.cols < 3 || self.rows < 3 {
+            let (c, r) = (self.cols, self.rows);
+            return bad("board", format!("{c}x{r}: needs at least 3 inner corners each way"));
+        }
+        if !(self.square_mm.is_finite() && self.square_mm > 0.0) {
+            return bad("square", format!("{} mm must be a positive length", self.square_mm));
+        }
+        if self.min_views < 2 {
+            return bad(
+                "min_views",
+                format!("{}: one board does not determine a plane", self.min_views),
+            );
+        }
+        let problems = self.intrinsics.problems("calibration.laser.intrinsics");
+        if let Some((key, reason)) = problems.into_iter().next() {
+            return bad(&key, reason);
+        }
+        if let Some((key, reason)) = self.stripe.validate("laser.stripe").into_iter().next() {
+            return bad(&key, reason);
+        }
+        Ok(())
+    }
+}
+
+/// One used view: its stripe points on the board and their distance from the plane.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LaserViewResidual {
+    /// The view's file name.
+    pub name: String,
+    /// Stripe points on the board (camera frame) in this view.
+    pub points: usize,
+    /// Of them, those the trimmed fit kept.
+    pub inliers: usize,
+    /// RMS distance of the kept points from the fitted plane, mm.
+    pub rms_mm: f64,
+}
+
+/// The result of a laser-plane calibration.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LaserCalibReport {
+    /// The plane in the laser camera's frame, as `[calibration.laser.laser_plane]` holds it
+    /// (unit normal, positive distance).
+    pub plane: LaserPlane,
+    /// Per used view, its points and residual.
+    pub views: Vec<LaserViewResidual>,
+    /// The views left out, and why.
+    pub rejected: Vec<RejectedView>,
+    /// RMS distance of all kept points from the plane, mm.
+    pub rms_mm: f64,
+    /// RMS distance of the points from their best line, mm (how well the plane is held).
+    pub line_spread_mm: f64,
+}
+
+/// Read `dir` (layout in [`super::laser_layout`]) and calibrate the laser plane on it.
+pub fn calibrate_laser_dir(
+    dir: &Path,
+    params: &LaserCalibParams,
+) -> Result<LaserCalibReport, LaserCalibError> {
+    params.check()?;
+    let views = read_laser_views(dir)?;
+    calibrate_laser(&views, params, dir)
+}
+
+/// Calibrate on views (all of one size); `dir` names them in errors.
+pub fn calibrate_laser(
+    views: &[LaserView],
+    params: &LaserCalibParams,
+    dir: &Path,
+) -> Result<LaserCalibReport, LaserCalibError> {
+    params.check()?;
+    let Some(first) = views.first() else {
+        return Err(LaserCalibError::NoImages { dir: dir.to_path_buf() });
+    };
+    let k = &params.intrinsics;
+    let size = (first.off.width(), first.off.height());
+    if size != (k.width, k.height) {
+        let calibrated = (k.width, k.height);
+        return Err(LaserCalibError::WrongSize { path: first.off_path.clone(), size, calibrated });
+    }
+    let mut rejected = Vec::new();
+    let mut found = Vec::new(); // (name, points)
+    let mut boards = 0usize;
+    for view in views {
+        match board_points_in_view(view, params)? {
+            ViewOutcome::Points(points) => {
+                boards += 1;
+                found.push((view.name.clone(), points));
+            }
+            ViewOutcome::Rejected { board_found, reason } => {
+                boards += usize::from(board_found);
+                rejected.push(RejectedView { name: view.name.clone(), reason });
+            }
+        }
+    }
+    if boards == 0 {
+        return Err(LaserCalibError::NoBoardFound {
+            dir: dir.to_path_buf(),
+            cols: params.cols,
+            rows: params.rows,
+            images: views.len(),
+        });
+    }
+    if found.is_empty() {
+        return Err(LaserCalibError::NoStripe { dir: dir.to_path_buf(), views: boards });
+    }
+    let too_few = |usable: usize, rejected: usize| LaserCalibError::TooFewViews {
+        dir: dir.to_path_buf(),
+        usable,
+        min: params.min_views,
+        rejected,
+    };
+    if found.len() < params.min_views {
+        return Err(too_few(found.len(), rejected.len()));
+    }
+    let all = |found: &[(String, Vec<Vector3<f64>>)]| -> Vec<Vector3<f64>> {
+        found.iter().flat_map(|(_, p)| p.iter().copied()).collect()
+    };
+    let undetermined = |fit: &PlaneFit, views: usize| LaserCalibError::Undetermined {
+        dir: dir.to_path_buf(),
+        views,
+        spread_mm: fit.line_spread_mm,
+        min_mm: params.min_line_spread_mm,
+    };
+    let fit = fit_plane(&all(&found)).ok_or_else(|| too_few(0, rejected.len()))?;
+    if fit.line_spread_mm < params.min_line_spread_mm {
+        return Err(undetermined(&fit, found.len()));
+    }
+    // One round of view rejection on the per-view residuals of a trimmed fit.
+    let (fit, _) = fit_plane_trimmed(&all(&found), 3.0, 0.05).unwrap_or((fit, Vec::new()));
+    let errors: Vec<f64> = found.iter().map(|(_, p)| fit.rms(p)).collect();
+    let limit = (params.outlier_factor * median(&errors)).max(params.outlier_floor_mm);
+    let mut kept = Vec::with_capacity(found.len());
+    for ((name, points), e) in found.into_iter().zip(&errors) {
+        if *e > limit {
+            let reason = format!("outlier: {e:.3} mm RMS from the plane, above {limit:.3} mm");
+            rejected.push(RejectedView { name, reason });
+        } else {
+            kept.push((name, points));
+        }
+    }
+    if kept.len() < params.min_views {
+        return Err(too_few(kept.len(), rejected.len()));
+    }
+    let points = all(&kept);
+    let (fit, keep) =
+        fit_plane_trimmed(&points, 3.0, 0.05).ok_or_else(|| too_few(0, rejected.len()))?;
+    if fit.line_spread_mm < params.min_line_spread_mm {
+        return Err(undetermined(&fit, kept.len()));
+    }
+    Ok(report(&fit, &kept, &keep, rejected))
+}
+
+fn report(
+    fit: &PlaneFit,
+    kept: &[(String, Vec<Vector3<f64>>)],
+    keep: &[bool],
+    rejected: Vec<RejectedView>,
+) -> LaserCalibReport {
+    let mut flags = keep.iter().copied();
+    let mut inliers_all = Vec::new();
+    let views = kept
+        .iter()
+        .map(|(name, points)| {
+            let inliers: Vec<Vector3<f64>> =
+                points.iter().filter(|_| flags.next().unwrap_or(false)).copied().collect();
+            inliers_all.extend_from_slice(&inliers);
+            LaserViewResidual {
+                name: name.clone(),
+                points: points.len(),
+                inliers: inliers.len(),
+                rms_mm: fit.rms(&inliers),
+            }
+        })
+        .collect();
+    let n = fit.normal;
+    LaserCalibReport {
+        plane: LaserPlane { normal: [n.x, n.y, n.z], distance_mm: fit.distance_mm },
+        views,
+        rejected,
+        rms_mm: fit.rms(&inliers_all),
+        line_spread_mm: fit.line_spread_mm,
+    }
+}
+
+fn median(values: &[f64]) -> f64 {
+    let mut v = values.to_vec();
+    v.sort_by(f64::total_cmp);
+    match v.len() {
+        0 => 0.0,
+        n if n % 2 == 1 => v[n / 2],
+        n => 0.5 * (v[n / 2 - 1] + v[n / 2]),
+    }
+}

@@ -1,0 +1,129 @@
+//! One laser calibration view: the board's pose from its corners (PnP), the stripe from the
+//! pipeline's extractor, and the stripe pixels on the board as 3-D points in the camera frame.
+
+use super::corners::find_corners;
+use super::laser::LaserCalibParams;
+use super::laser_error::{cv, LaserCalibError};
+use super::laser_layout::LaserView;
+use super::solve::board_points;
+use crate::laser::stripe::{extract_stripe, StripePeak};
+use dsloc_hal::Intrinsics;
+use nalgebra::{Rotation3, Vector3};
+use opencv::core::{Mat, Point2f, Vector};
+use opencv::prelude::*;
+
+/// What one view gave.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) enum ViewOutcome {
+    /// Stripe points on the board, camera frame, mm.
+    Points(Vec<Vector3<f64>>),
+    /// The view is unusable: why, and whether its board was found.
+    Rejected {
+        /// The board's corners were found.
+        board_found: bool,
+        /// Why the view is left out, naming the file.
+        reason: String,
+    },
+}
+
+/// The board's pose in the camera frame: `X_cam = rotation · X_board + translation`, the
+/// board frame's origin at corner (0, 0), z its normal.
+#[derive(Debug, Clone, Copy)]
+struct BoardPose {
+    rotation: Rotation3<f64>,
+    translation: Vector3<f64>,
+}
+
+/// The stripe points on the board of `view`, or why there are none.
+pub(crate) fn board_points_in_view(
+    view: &LaserView,
+    params: &LaserCalibParams,
+) -> Result<ViewOutcome, LaserCalibError> {
+    let rejected = |board_found, reason| Ok(ViewOutcome::Rejected { board_found, reason });
+    let corners = find_corners(&view.off, params.cols, params.rows).map_err(|e| {
+        LaserCalibError::OpenCv { operation: "findChessboardCorners", message: e.to_string() }
+    })?;
+    let Some(corners) = corners else {
+        return rejected(false, format!("no board found in {}", view.off_path.display()));
+    };
+    let pose = board_pose(&corners, params)?;
+    let peaks = match extract_stripe(&view.on, Some(&view.off), &params.stripe) {
+        Ok(peaks) => peaks,
+        Err(e) => {
+            let reason = format!("no laser stripe in {}: {e}", view.on_path.display());
+            return rejected(true, reason);
+        }
+    };
+    let points = points_on_board(&peaks, &pose, params);
+    if points.len() < params.min_points {
+        let reason = format!(
+            "only {} stripe points on the board in {} (at least {})",
+            points.len(),
+            view.on_path.display(),
+            params.min_points
+        );
+        return rejected(true, reason);
+    }
+    Ok(ViewOutcome::Points(points))
+}
+
+/// The camera matrix and distortion coefficients of `k` as OpenCV takes them.
+fn camera_mats(k: &Intrinsics) -> Result<(Mat, Mat), LaserCalibError> {
+    let m = Mat::from_slice_2d(&[[k.fx, 0.0, k.cx], [0.0, k.fy, k.cy], [0.0, 0.0, 1.0]])
+        .map_err(cv("Mat"))?;
+    let d = Mat::from_slice(&k.distortion).map_err(cv("Mat"))?.try_clone().map_err(cv("Mat"))?;
+    Ok((m, d))
+}
+
+fn board_pose(
+    corners: &Vector<Point2f>,
+    params: &LaserCalibParams,
+) -> Result<BoardPose, LaserCalibError> {
+    let object = board_points(params.cols, params.rows, params.square_mm);
+    let (m, d) = camera_mats(&params.intrinsics)?;
+    let (mut rvec, mut tvec) = (Mat::default(), Mat::default());
+    opencv::calib3d::solve_pnp(
+        &object,
+        corners,
+        &m,
+        &d,
+        &mut rvec,
+        &mut tvec,
+        false,
+        opencv::calib3d::SOLVEPNP_ITERATIVE,
+    )
+    .map_err(cv("solvePnP"))?;
+    let at = |m: &Mat, i: i32| m.at_2d::<f64>(i, 0).copied().map_err(cv("Mat::at"));
+    let r = Vector3::new(at(&rvec, 0)?, at(&rvec, 1)?, at(&rvec, 2)?);
+    let t = Vector3::new(at(&tvec, 0)?, at(&tvec, 1)?, at(&tvec, 2)?);
+    Ok(BoardPose { rotation: Rotation3::from_scaled_axis(r), translation: t })
+}
+
+/// Each peak's undistorted ray met with the board plane, kept when it lands inside the
+/// square pattern (the board's known area; the margin's width is not given).
+fn points_on_board(
+    peaks: &[StripePeak],
+    pose: &BoardPose,
+    params: &LaserCalibParams,
+) -> Vec<Vector3<f64>> {
+    let n = pose.rotation * Vector3::z();
+    let d = n.dot(&pose.translation);
+    let s = params.square_mm;
+    let (x_max, y_max) = (f64::from(params.cols) * s, f64::from(params.rows) * s);
+    let inv = pose.rotation.inverse();
+    peaks
+        .iter()
+        .filter_map(|p| {
+            let xy = params.intrinsics.unproject(f64::from(p.column), p.row)?;
+            let ray = Vector3::new(xy.x, xy.y, 1.0);
+            let denom = n.dot(&ray);
+            if denom.abs() < 1e-9 {
+                return None;
+            }
+            let point = ray * (d / denom);
+            let q = inv * (point - pose.translation);
+            let inside = (-s..=x_max).contains(&q.x) && (-s..=y_max).contains(&q.y);
+            (point.z > 0.0 && inside).then_some(point)
+        })
+        .collect()
+}
