@@ -78,7 +78,8 @@ fn trials_fit_the_simulators_models_into_a_fragment_that_loads_and_runs() {
     };
     let stdout = run(&a, &sim);
     assert!(stdout.contains("2 simulator trials of 20 moves (sensor seeds 7-8)"), "{stdout}");
-    for row in ["TrICP |    40 |", "SIFT |    40 |", "no_corner", "bands[4]", "above"] {
+    let rows = ["TrICP, translations |", "TrICP, rotations |", "SIFT, translations |"];
+    for row in rows.into_iter().chain(["SIFT, rotations |", "no_corner", "bands[4]", "above"]) {
         assert!(stdout.contains(row), "{row:?} missing:\n{stdout}");
     }
     let text = std::fs::read_to_string(&a).unwrap();
@@ -92,16 +93,29 @@ fn trials_fit_the_simulators_models_into_a_fragment_that_loads_and_runs() {
     let prefix = format!("dsce_{}_", std::process::id());
     ok(&dsloc(&["run", "--config", path, "--max-steps", "1", "--ipc-prefix", &prefix]));
 
-    // Close to config/sim.toml's models (seeds 100-101): each mean within half the reference
-    // σ (3 standard errors of a mean over ~40 moves), each σ within × 1.5.
+    // Close to config/sim.toml's models (seeds 100-104), per kind of move: each mean within
+    // the reference σ (3 standard errors of a mean over the route's 16 translations), each σ
+    // within × 1.5.
+    assert!(text.contains("[fusion.laser_on_rotation]"), "{text}");
     let want = sim_toml().fusion;
+    let rotation = |m: Option<SensorModel>| m.expect("a rotation model");
     for (got, want, what) in [
-        (&fitted.fusion.laser, &want.laser, "TrICP"),
-        (&fitted.fusion.vision, &want.vision, "SIFT"),
+        (fitted.fusion.laser, want.laser, "TrICP"),
+        (fitted.fusion.vision, want.vision, "SIFT"),
+        (
+            rotation(fitted.fusion.laser_on_rotation),
+            rotation(want.laser_on_rotation),
+            "TrICP, turns",
+        ),
+        (
+            rotation(fitted.fusion.vision_on_rotation),
+            rotation(want.vision_on_rotation),
+            "SIFT, turns",
+        ),
     ] {
-        sigmas_within(got, want, 1.5, what);
-        for ((axis, g), (_, w)) in axes(got).into_iter().zip(axes(want)) {
-            assert!((g.mean - w.mean).abs() < 0.5 * w.sigma, "{what} {axis}: {g:?} vs {w:?}");
+        sigmas_within(&got, &want, 1.5, what);
+        for ((axis, g), (_, w)) in axes(&got).into_iter().zip(axes(&want)) {
+            assert!((g.mean - w.mean).abs() < w.sigma, "{what} {axis}: {g:?} vs {w:?}");
         }
     }
     // The fitted tables keep their shape: U never rises with the evidence.

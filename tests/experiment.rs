@@ -228,36 +228,29 @@ fn on_many_trials_both_sensors_beat_the_paper_and_the_fusion_beats_each_sensor()
     beats("SIFT, the lab", sift, PAPER_SIFT_TZ, PAPER_SIFT_THETA);
     assert!(sift.abs_tz_p50 < 1.2 && sift.abs_tz_p90 < 3.0, "SIFT: {sift:?}");
     // Fusion against each sensor alone, every move counted (the odometry where a method has
-    // no estimate): it beats SIFT at every level, and TrICP on θ in the lab. Against TrICP
-    // elsewhere it is an equal, within 10 to 20 % (the bounds below): since TrICP stops on its
-    // limit cycles it has evidence on 113–114 of 120 moves, and SIFT has little to add on Tz
-    // in the lab or on θ with few features (measured, seeds 40–45: Tz 0.256 vs 0.247 mm in the
-    // lab, 0.232 vs 0.247 at × 0.1; θ 0.072 vs 0.070° at × 0.1).
+    // no estimate): it beats SIFT at every level, TrICP on Tz at every level and on θ in the
+    // lab. With few features it is TrICP's equal on θ, within 10 % (seeds 40–45: 0.084 vs
+    // 0.081° at × 0.1, 0.096 vs 0.092° at × 0.02): SIFT's θ is then poor and TrICP's U on the
+    // turns is too high for its accuracy. On Tz its margin in the lab is small (0.261 vs 0.263
+    // mm; 0.251 vs 0.266 at × 0.1): eight moves without any estimate, at 1.6 mm each, weigh on
+    // both, and on the turns the fusion at times follows SIFT, whose U there is lower.
     for level in TEXTURES {
         let (t, s, f) =
             (get(level, Method::Tricp), get(level, Method::Sift), get(level, Method::Fusion));
         let all = format!("× {level}: fusion {f:?}\nTrICP {t:?}\nSIFT {s:?}");
         assert!(f.estimated >= t.estimated.max(s.estimated), "{all}");
         assert!(f.robot_abs_tz < s.robot_abs_tz && f.robot_abs_theta < s.robot_abs_theta, "{all}");
-        // On θ it beats TrICP where SIFT has texture; with few features it is TrICP's equal
-        // (seeds 40–45: 0.072 vs 0.070° at × 0.1, 0.082 vs 0.081° at × 0.02): within 10 %.
+        assert!(f.robot_abs_tz < t.robot_abs_tz, "Tz {all}");
         if level == 1.0 {
             assert!(f.robot_abs_theta < t.robot_abs_theta, "θ {all}");
         } else {
             assert!(f.robot_abs_theta <= 1.1 * t.robot_abs_theta, "θ {all}");
         }
         assert!(f.mean_uncertainty < t.mean_uncertainty.min(s.mean_uncertainty), "U {all}");
-        // On Tz in the lab the fusion is TrICP's equal, not better, since TrICP stops on its
-        // limit cycles instead of giving up on a sixth of the moves (seeds 40–45: 0.256 vs
-        // 0.247 mm): within 10 %.
-        if level == 1.0 {
-            assert!(f.robot_abs_tz <= 1.1 * t.robot_abs_tz, "Tz {all}");
-        } else {
-            assert!(f.robot_abs_tz <= 1.2 * t.robot_abs_tz + 0.05, "Tz {all}");
-        }
     }
-    // On the moves both sensors estimated: the fusion's Tz tail no worse than TrICP's, far
-    // better than SIFT's; its θ tail better than TrICP's where the texture is rich.
+    // On the moves both sensors estimated: the fusion's Tz tail better than either sensor's
+    // (seeds 40–45, p90: 0.33 vs TrICP's 0.39 mm in the lab), its median no worse than TrICP's
+    // (+0.05 mm), its θ tail better than TrICP's where the texture is rich.
     for level in TEXTURES {
         let paired = paired_errors(&sweep.rows, level);
         let q = |m: usize, k: usize, p: f64| {
@@ -267,11 +260,23 @@ fn on_many_trials_both_sensors_beat_the_paper_and_the_fusion_beats_each_sensor()
             )
         };
         let (f, t, s) = (2, 0, 1);
-        let show = format!("× {level}, {} moves: |Tz| p90 fusion {:.3} TrICP {:.3} SIFT {:.3}; |θ| p90 {:.4} {:.4} {:.4}",
-            paired.len(), q(f, 0, 0.9), q(t, 0, 0.9), q(s, 0, 0.9), q(f, 2, 0.9), q(t, 2, 0.9), q(s, 2, 0.9));
+        let show = format!(
+            "× {level}, {} moves: |Tz| p50 fusion {:.3} TrICP {:.3} SIFT {:.3}; p90 {:.3} {:.3} \
+             {:.3}; |θ| p90 {:.4} {:.4} {:.4}",
+            paired.len(),
+            q(f, 0, 0.5),
+            q(t, 0, 0.5),
+            q(s, 0, 0.5),
+            q(f, 0, 0.9),
+            q(t, 0, 0.9),
+            q(s, 0, 0.9),
+            q(f, 2, 0.9),
+            q(t, 2, 0.9),
+            q(s, 2, 0.9)
+        );
         println!("{show}");
         assert!(paired.len() >= 10, "{show}");
-        assert!(q(f, 0, 0.9) <= q(t, 0, 0.9) + 0.05 && q(f, 0, 0.9) < q(s, 0, 0.9), "{show}");
+        assert!(q(f, 0, 0.9) < q(t, 0, 0.9) && q(f, 0, 0.9) < q(s, 0, 0.9), "{show}");
         assert!(q(f, 0, 0.5) <= q(t, 0, 0.5) + 0.05 && q(f, 0, 0.5) < q(s, 0, 0.5), "{show}");
         if level == 1.0 {
             assert!(q(f, 2, 0.9) < q(t, 2, 0.9), "{show}");
