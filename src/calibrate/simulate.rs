@@ -21,8 +21,8 @@ pub struct BoardPose {
 }
 
 /// Twelve poses of a board about 0.5 m wide for the default rig (cameras 600 mm up, 0.8–1.2 m
-/// away): spread over the image, tilted both ways about both axes (Zhang's method needs
-/// views that are not all turned about one axis), a little rolled.
+/// away): spread over the image, tilted both ways about both axes (Zhang's method fails on
+/// parallel boards and is weaker with boards turned about one axis only), a little rolled.
 pub fn default_board_poses() -> Vec<BoardPose> {
     let table: [([f64; 3], f64, f64, f64); 12] = [
         ([1000.0, 0.0, 600.0], 0.0, 0.0, 0.0),
