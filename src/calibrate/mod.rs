@@ -1,6 +1,7 @@
 //! Calibration tools (issue 8): `dsloc calibrate stereo`, the stereo pair from chessboard
 //! images, and `dsloc calibrate laser`, the range finder's laser plane from images of the laser
-//! line on a chessboard, as pure functions over plain parameter structs (the CLI in
+//! line on a chessboard, and `dsloc calibrate extrinsics`, a camera's mount on the robot from
+//! a chessboard at a measured pose, as pure functions over plain parameter structs (the CLI in
 //! `cli/calibrate.rs`).
 //!
 //! Image layouts: `DIR/left/NAME.png` and `DIR/right/NAME.png`, one view pair per file name,
@@ -8,8 +9,15 @@
 //! `DIR/on/NAME.png` (laser on) ([`laser_layout`]). [`simulate`] and [`laser_simulate`] render
 //! such images from the simulator.
 
+pub mod capture;
+pub mod capture_sim;
 pub mod corners;
 pub mod error;
+pub mod extrinsics;
+pub mod extrinsics_error;
+pub mod extrinsics_fragment;
+mod extrinsics_mean;
+pub mod extrinsics_pose;
 pub mod fragment;
 pub mod laser;
 pub mod laser_error;
@@ -23,7 +31,16 @@ pub mod simulate;
 mod solve;
 pub mod stereo;
 
+pub use capture::{capture_view, prepare_capture_dir, CaptureError, CAPTURE_FOLDERS};
+pub use capture_sim::{board_for_view, board_view_cameras};
 pub use error::StereoCalibError;
+pub use extrinsics::{
+    calibrate_extrinsics, calibrate_extrinsics_dir, read_camera_images, ExtrinsicsCamera,
+    ExtrinsicsParams, ExtrinsicsReport, ExtrinsicsView, RejectedImage,
+};
+pub use extrinsics_error::ExtrinsicsError;
+pub use extrinsics_fragment::extrinsics_fragment;
+pub use extrinsics_pose::{mount_from_isometry, parse_board_pose, robot_from_board};
 pub use fragment::fragment;
 pub use laser::{
     calibrate_laser, calibrate_laser_dir, LaserCalibParams, LaserCalibReport, LaserViewResidual,

@@ -1,6 +1,7 @@
 //! `dsloc calibrate stereo` (the stereo pair from chessboard images), `dsloc calibrate laser`
 //! (the laser plane from images of the laser line on a chessboard) and
-//! `dsloc calibrate sim-views` (such images from the simulator); the logic is in
+//! `dsloc calibrate sim-views` (such images from the simulator) and `dsloc calibrate extrinsics`
+//! (a camera's mount from a board at a measured pose); the logic is in
 //! `crate::calibrate`.
 
 use crate::calibrate::{
@@ -12,6 +13,7 @@ use anyhow::{bail, Context};
 use dsloc_hal::sim::board::BoardSpec;
 use std::path::PathBuf;
 
+mod extrinsics;
 mod laser;
 
 /// The calibration tools.
@@ -29,6 +31,10 @@ pub(super) enum CalibrateCommand {
     /// stripe points and residual (mm) and the rejected views; write a
     /// [calibration.laser.laser_plane] fragment.
     Laser(laser::LaserArgs),
+    /// Calibrate a camera's mount on the robot (left stereo camera or laser camera) from
+    /// images of a chessboard at a measured pose in the robot frame: print each image's
+    /// reprojection error and estimate; write the mount as a configuration fragment.
+    Extrinsics(extrinsics::ExtrinsicsArgs),
 }
 
 /// `dsloc calibrate stereo`.
@@ -86,6 +92,7 @@ pub(super) fn run(command: &CalibrateCommand) -> anyhow::Result<()> {
             }
         },
         CalibrateCommand::Laser(args) => laser::laser(args),
+        CalibrateCommand::Extrinsics(args) => extrinsics::extrinsics(args),
     }
 }
 

@@ -3,6 +3,7 @@
 
 mod calibrate;
 mod calibrate_errors;
+mod capture;
 mod check_config;
 mod echo;
 mod eval_rpe;
@@ -49,12 +50,15 @@ enum Command {
     /// Fit the fusion's error models and the U tables (paper, Steps 3–4) from simulator trials
     /// or a recording with ground truth; write them as a configuration fragment.
     CalibrateErrors(calibrate_errors::CalibrateErrorsArgs),
-    /// Calibration tools: the stereo pair from chessboard images, and such images from the
-    /// simulator.
+    /// Calibration tools (docs/calibration.md): the stereo pair and the laser plane from
+    /// chessboard images, a camera's mount on the robot, and such images from the simulator.
     Calibrate {
         #[command(subcommand)]
         command: calibrate::CalibrateCommand,
     },
+    /// Save synchronized frame sets for the calibration commands from the configured cameras
+    /// (V4L2 or the simulator): DIR/left, DIR/right (stereo), DIR/off, DIR/on (laser camera).
+    Capture(capture::CaptureArgs),
     /// List the V4L2 capture devices (with their formats) and the serial ports of this machine.
     Probe,
     /// The simulated robot.
@@ -127,6 +131,7 @@ pub fn main() -> ExitCode {
         Command::Experiment(args) => experiment::run(&args),
         Command::CalibrateErrors(args) => calibrate_errors::run(&args),
         Command::Calibrate { command } => calibrate::run(&command),
+        Command::Capture(args) => capture::run(&args),
         Command::Probe => probe::run(),
         Command::Sim { command: SimCommand::Render(args) } => render::run(&args),
         Command::Sim { command: SimCommand::Route(args) } => route::run(&args),

@@ -1,0 +1,268 @@
+//! `dsloc calibrate extrinsics`: where a camera sits on the robot, from images of a chessboard
+//! at a measured pose in the robot frame. Per image: the board's pose in the camera by PnP on
+//! the sub-pixel corners, then robot_from_camera = robot_from_board · camera_from_board⁻¹;
+//! over the images (board and robot unmoved: they differ by noise only), the median position
+//! and the mean rotation of the images near the medoid.
+
+use super::corners::find_corners;
+use super::extrinsics_error::ExtrinsicsError;
+use super::extrinsics_mean::robust_mean;
+use super::extrinsics_pose::{
+    camera_from_board, mount_from_isometry, orient_corners, robot_from_board,
+};
+use super::simulate::BoardPose;
+use dsloc_hal::{GrayImage, Intrinsics, Mount};
+use nalgebra::Isometry3;
+use std::path::{Path, PathBuf};
+
+/// The camera whose mount is calibrated, and its folder in the capture layout.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ExtrinsicsCamera {
+    /// The left stereo camera: `DIR/left/` (the right one follows from the stereo extrinsics).
+    Left,
+    /// The laser camera: `DIR/off/` (laser off, the board's pattern unlit).
+    Laser,
+}
+
+impl ExtrinsicsCamera {
+    /// The camera's image folder in the capture layout.
+    pub fn folder(self) -> &'static str {
+        match self {
+            ExtrinsicsCamera::Left => "left",
+            ExtrinsicsCamera::Laser => "off",
+        }
+    }
+}
+
+/// The board, its measured pose, the camera's intrinsics and the acceptance rules.
+#[derive(Debug, Clone)]
+pub struct ExtrinsicsParams {
+    /// Inner corners along the board's x axis.
+    pub cols: u32,
+    /// Inner corners along the board's y axis.
+    pub rows: u32,
+    /// Side of a square, mm.
+    pub square_mm: f64,
+    /// Where the board is in the robot frame (centre of the inner-corner grid).
+    pub board_pose: BoardPose,
+    /// The camera's intrinsics (from its calibration).
+    pub intrinsics: Intrinsics,
+    /// Fewest usable images (default 3).
+    pub min_views: usize,
+    /// Images whose corners reproject worse than this are rejected, px (default 1.0).
+    pub max_rms_px: f64,
+}
+
+impl ExtrinsicsParams {
+    /// Parameters with the default acceptance rules.
+    pub fn new(
+        cols: u32,
+        rows: u32,
+        square_mm: f64,
+        board_pose: BoardPose,
+        intrinsics: Intrinsics,
+    ) -> Self {
+        ExtrinsicsParams {
+            cols,
+            rows,
+            square_mm,
+            board_pose,
+            intrinsics,
+            min_views: 3,
+            max_rms_px: 1.0,
+        }
+    }
+
+    fn check(&self) -> Result<(), ExtrinsicsError> {
+        let bad = |key: &str, reason: String| {
+            Err(ExtrinsicsError::InvalidParams { key: key.into(), reason })
+        };
+        let board = format!("{}x{}", self.cols, self.rows);
+        if !((2..=100).contains(&self.cols) && (2..=100).contains(&self.rows)) {
+            return bad("--board", format!("{board}: 2..=100 inner corners each way"));
+        }
+        if (self.cols + self.rows).is_multiple_of(2) {
+            return bad("--board", format!("{board}: a half turn maps this pattern onto itself, so its orientation is ambiguous; use one odd and one even count (e.g. 9x6)"));
+        }
+        if !(self.square_mm.is_finite() && self.square_mm > 0.0) {
+            return bad("--square", format!("{} mm must be positive", self.square_mm));
+        }
+        if self.min_views == 0 {
+            return bad("--min-views", "must be at least 1".into());
+        }
+        Ok(())
+    }
+}
+
+/// One image's estimate.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ExtrinsicsView {
+    /// The image's file name.
+    pub name: String,
+    /// RMS reprojection error of the board's corners, px.
+    pub rms_px: f64,
+    /// The camera's mount from this image alone.
+    pub mount: Mount,
+    /// Distance of this image's camera position from the result, mm.
+    pub offset_mm: f64,
+    /// Angle of this image's camera rotation from the result, degrees.
+    pub offset_deg: f64,
+}
+
+/// An image left out, and why.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RejectedImage {
+    /// The image's file name.
+    pub name: String,
+    /// Why, naming the file.
+    pub reason: String,
+}
+
+/// The calibrated mount with its per-image evidence.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ExtrinsicsReport {
+    /// The camera's mount on the robot.
+    pub mount: Mount,
+    /// The images used.
+    pub views: Vec<ExtrinsicsView>,
+    /// The images left out.
+    pub rejected: Vec<RejectedImage>,
+    /// RMS distance of the images' positions from the result, mm.
+    pub spread_mm: f64,
+    /// RMS angle of the images' rotations from the result, degrees.
+    pub spread_deg: f64,
+}
+
+/// The images of `camera`'s folder of `dir`, by name.
+pub fn read_camera_images(
+    dir: &Path,
+    camera: ExtrinsicsCamera,
+) -> Result<Vec<(String, PathBuf, GrayImage)>, ExtrinsicsError> {
+    let folder = dir.join(camera.folder());
+    if !folder.is_dir() {
+        return Err(ExtrinsicsError::MissingDirectory { path: folder, folder: camera.folder() });
+    }
+    let list = |source| ExtrinsicsError::List { path: folder.clone(), source };
+    let mut names = Vec::new();
+    for entry in std::fs::read_dir(&folder).map_err(list)? {
+        let name = entry.map_err(list)?.file_name().to_string_lossy().into_owned();
+        let lower = name.to_ascii_lowercase();
+        if [".png", ".jpg", ".jpeg", ".pgm", ".bmp"].iter().any(|e| lower.ends_with(e)) {
+            names.push(name);
+        }
+    }
+    names.sort();
+    names
+        .into_iter()
+        .map(|name| {
+            let path = folder.join(&name);
+            let image = GrayImage::load(&path).map_err(|e| ExtrinsicsError::Unreadable {
+                path: path.clone(),
+                message: e.source.to_string(),
+            })?;
+            Ok((name, path, image))
+        })
+        .collect()
+}
+
+/// Calibrate `camera`'s mount from the images in its folder of `dir`.
+pub fn calibrate_extrinsics_dir(
+    dir: &Path,
+    camera: ExtrinsicsCamera,
+    params: &ExtrinsicsParams,
+) -> Result<ExtrinsicsReport, ExtrinsicsError> {
+    params.check()?;
+    let images = read_camera_images(dir, camera)?;
+    calibrate_extrinsics(&dir.join(camera.folder()), &images, params)
+}
+
+/// Calibrate a camera's mount from `images` (name, path, image) of its folder `dir`.
+pub fn calibrate_extrinsics(
+    dir: &Path,
+    images: &[(String, PathBuf, GrayImage)],
+    params: &ExtrinsicsParams,
+) -> Result<ExtrinsicsReport, ExtrinsicsError> {
+    params.check()?;
+    let k = &params.intrinsics;
+    let robot_from_board = robot_from_board(&params.board_pose);
+    let (mut estimates, mut rejected, mut found) = (Vec::new(), Vec::new(), 0usize);
+    for (name, path, image) in images {
+        if (image.width(), image.height()) != (k.width, k.height) {
+            return Err(ExtrinsicsError::WrongSize {
+                path: path.clone(),
+                size: (image.width(), image.height()),
+                expected: (k.width, k.height),
+            });
+        }
+        let corners = find_corners(image, params.cols, params.rows).map_err(|e| {
+            ExtrinsicsError::OpenCv { operation: "findChessboardCorners", message: e.to_string() }
+        })?;
+        let Some(corners) = corners else {
+            rejected.push(RejectedImage {
+                name: name.clone(),
+                reason: format!(
+                    "no {}x{} board found in {}",
+                    params.cols,
+                    params.rows,
+                    path.display()
+                ),
+            });
+            continue;
+        };
+        found += 1;
+        let raw: Vec<[f64; 2]> = corners.iter().map(|c| [f64::from(c.x), f64::from(c.y)]).collect();
+        let oriented = orient_corners(&raw, image, params.cols as usize, params.rows as usize);
+        let (camera_from_board, rms_px) =
+            camera_from_board(&oriented, k, (params.cols, params.rows, params.square_mm))?;
+        if rms_px.is_nan() || rms_px > params.max_rms_px {
+            rejected.push(RejectedImage {
+                name: name.clone(),
+                reason: format!(
+                    "corners of {} reproject {rms_px:.3} px RMS (at most {})",
+                    path.display(),
+                    params.max_rms_px
+                ),
+            });
+            continue;
+        }
+        estimates.push((name.clone(), rms_px, robot_from_board * camera_from_board.inverse()));
+    }
+    if found == 0 {
+        return Err(ExtrinsicsError::NoBoardFound {
+            dir: dir.to_path_buf(),
+            cols: params.cols,
+            rows: params.rows,
+            images: images.len(),
+        });
+    }
+    if estimates.len() < params.min_views {
+        return Err(ExtrinsicsError::TooFewViews {
+            dir: dir.to_path_buf(),
+            usable: estimates.len(),
+            min: params.min_views,
+            rejected: rejected.len(),
+        });
+    }
+    let isos: Vec<Isometry3<f64>> = estimates.iter().map(|e| e.2).collect();
+    let result = robust_mean(&isos);
+    let views: Vec<ExtrinsicsView> = estimates
+        .into_iter()
+        .map(|(name, rms_px, iso)| ExtrinsicsView {
+            name,
+            rms_px,
+            mount: mount_from_isometry(&iso),
+            offset_mm: (iso.translation.vector - result.translation.vector).norm(),
+            offset_deg: iso.rotation.angle_to(&result.rotation).to_degrees(),
+        })
+        .collect();
+    let rms = |f: fn(&ExtrinsicsView) -> f64| {
+        (views.iter().map(|v| f(v).powi(2)).sum::<f64>() / views.len() as f64).sqrt()
+    };
+    Ok(ExtrinsicsReport {
+        mount: mount_from_isometry(&result),
+        spread_mm: rms(|v| v.offset_mm),
+        spread_deg: rms(|v| v.offset_deg),
+        views,
+        rejected,
+    })
+}

@@ -1,0 +1,88 @@
+//! Why a camera's extrinsics (its mount on the robot) could not be calibrated.
+
+use std::path::PathBuf;
+
+/// What went wrong, naming the file, directory, parameter or count.
+#[derive(Debug, thiserror::Error)]
+pub enum ExtrinsicsError {
+    /// The image directory (or the camera's folder in it) does not exist.
+    #[error("{}: no such directory (the camera's images go in DIR/{folder}/, as PNG)", path.display())]
+    MissingDirectory {
+        /// The directory looked for.
+        path: PathBuf,
+        /// The camera's folder the images should be in (`left` or `off`).
+        folder: &'static str,
+    },
+    /// A directory could not be listed.
+    #[error("{}: cannot list: {source}", path.display())]
+    List {
+        /// The directory.
+        path: PathBuf,
+        /// The I/O error.
+        #[source]
+        source: std::io::Error,
+    },
+    /// An image file could not be read or decoded.
+    #[error("{}: unreadable image: {message}", path.display())]
+    Unreadable {
+        /// The file.
+        path: PathBuf,
+        /// What the decoder said.
+        message: String,
+    },
+    /// An image's size is not the camera's (from its intrinsics).
+    #[error("{}: {}×{} pixels, but the camera's intrinsics are for {}×{}", path.display(), size.0, size.1, expected.0, expected.1)]
+    WrongSize {
+        /// The image.
+        path: PathBuf,
+        /// Its size, pixels.
+        size: (u32, u32),
+        /// The intrinsics' size, pixels.
+        expected: (u32, u32),
+    },
+    /// The board was found in none of the images.
+    #[error("{}: no {cols}×{rows} chessboard found in any of the {images} images", dir.display())]
+    NoBoardFound {
+        /// The camera's image folder.
+        dir: PathBuf,
+        /// Inner corners per row of the board looked for.
+        cols: u32,
+        /// Inner corners per column of the board looked for.
+        rows: u32,
+        /// How many images were searched.
+        images: usize,
+    },
+    /// Too few images gave a pose of the board.
+    #[error("{}: only {usable} usable images, at least {min} are needed ({rejected} rejected)", dir.display())]
+    TooFewViews {
+        /// The camera's image folder.
+        dir: PathBuf,
+        /// Images with the board found and a plausible reprojection error.
+        usable: usize,
+        /// The minimum.
+        min: usize,
+        /// Images rejected.
+        rejected: usize,
+    },
+    /// A parameter (the board, its pose, the minimum count) is unusable.
+    #[error("{key}: {reason}")]
+    InvalidParams {
+        /// The parameter.
+        key: String,
+        /// What is wrong.
+        reason: String,
+    },
+    /// OpenCV failed in an operation.
+    #[error("OpenCV {operation}: {message}")]
+    OpenCv {
+        /// The OpenCV function.
+        operation: &'static str,
+        /// OpenCV's message.
+        message: String,
+    },
+}
+
+/// A mapper from an OpenCV error to [`ExtrinsicsError::OpenCv`] for `operation`.
+pub(crate) fn cv(operation: &'static str) -> impl Fn(opencv::Error) -> ExtrinsicsError {
+    move |e| ExtrinsicsError::OpenCv { operation, message: e.message }
+}
