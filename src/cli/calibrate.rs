@@ -23,8 +23,9 @@ pub(super) enum CalibrateCommand {
     /// each camera's intrinsics and distortion, the pair's R and T, a rectification check;
     /// print each view's error and the rejected views; write a [calibration.stereo] fragment.
     Stereo(StereoArgs),
-    /// Render chessboard views from the simulator in the layout `calibrate stereo` reads, seen
-    /// by the configuration's stereo calibration (distorted and unrectified if it says so).
+    /// Render chessboard views from the simulator in the layout `calibrate stereo` reads (seen
+    /// by the configuration's stereo calibration, distorted and unrectified if it says so), or
+    /// with `--camera laser` the laser-off/on views `calibrate laser` reads.
     SimViews(SimViewsArgs),
     /// Calibrate the laser plane from laser-camera images of a chessboard crossed by the laser
     /// line, DIR/off/NAME.png (laser off) and DIR/on/NAME.png (laser on); print each view's
