@@ -104,3 +104,19 @@ pub enum StereoCalibError {
 pub(crate) fn cv(operation: &'static str) -> impl Fn(opencv::Error) -> StereoCalibError {
     move |e| StereoCalibError::OpenCv { operation, message: e.message }
 }
+
+impl From<super::folder::FolderError> for StereoCalibError {
+    fn from(e: super::folder::FolderError) -> Self {
+        use super::folder::FolderError as F;
+        match e {
+            F::MissingDirectory { path } => StereoCalibError::MissingDirectory { path },
+            F::List { path, source } => StereoCalibError::List { path, source },
+            F::Unreadable { path, message } => StereoCalibError::Unreadable { path, message },
+            F::Unpaired { path, missing } => StereoCalibError::Unpaired { path, missing },
+            F::MixedSizes { path, size, first, first_size } => {
+                StereoCalibError::MixedSizes { path, size, first, first_size }
+            }
+            F::NoImages { dir } => StereoCalibError::NoImages { dir },
+        }
+    }
+}

@@ -10,6 +10,7 @@ use super::extrinsics_mean::robust_mean;
 use super::extrinsics_pose::{
     camera_from_board, mount_from_isometry, orient_corners, robot_from_board,
 };
+use super::folder::{self as image_folder, FolderError};
 use super::simulate::BoardPose;
 use dsloc_hal::{GrayImage, Intrinsics, Mount};
 use nalgebra::Isometry3;
@@ -139,27 +140,25 @@ pub fn read_camera_images(
     camera: ExtrinsicsCamera,
 ) -> Result<Vec<(String, PathBuf, GrayImage)>, ExtrinsicsError> {
     let folder = dir.join(camera.folder());
-    if !folder.is_dir() {
-        return Err(ExtrinsicsError::MissingDirectory { path: folder, folder: camera.folder() });
-    }
-    let list = |source| ExtrinsicsError::List { path: folder.clone(), source };
-    let mut names = Vec::new();
-    for entry in std::fs::read_dir(&folder).map_err(list)? {
-        let name = entry.map_err(list)?.file_name().to_string_lossy().into_owned();
-        let lower = name.to_ascii_lowercase();
-        if [".png", ".jpg", ".jpeg", ".pgm", ".bmp"].iter().any(|e| lower.ends_with(e)) {
-            names.push(name);
+    let own = |e: FolderError| match e {
+        FolderError::MissingDirectory { path } => {
+            ExtrinsicsError::MissingDirectory { path, folder: camera.folder() }
         }
-    }
-    names.sort();
+        FolderError::List { path, source } => ExtrinsicsError::List { path, source },
+        FolderError::Unreadable { path, message } => ExtrinsicsError::Unreadable { path, message },
+        // Listing and loading one folder give none of these; kept total rather than panic.
+        FolderError::Unpaired { path, .. }
+        | FolderError::MixedSizes { path, .. }
+        | FolderError::NoImages { dir: path } => {
+            ExtrinsicsError::Unreadable { path, message: "unexpected folder error".into() }
+        }
+    };
+    let names = image_folder::list_images(&folder).map_err(own)?;
     names
         .into_iter()
         .map(|name| {
             let path = folder.join(&name);
-            let image = GrayImage::load(&path).map_err(|e| ExtrinsicsError::Unreadable {
-                path: path.clone(),
-                message: e.source.to_string(),
-            })?;
+            let image = image_folder::load(&path).map_err(own)?;
             Ok((name, path, image))
         })
         .collect()

@@ -142,3 +142,19 @@ pub enum LaserCalibError {
 pub(crate) fn cv(operation: &'static str) -> impl Fn(opencv::Error) -> LaserCalibError {
     move |e| LaserCalibError::OpenCv { operation, message: e.message }
 }
+
+impl From<super::folder::FolderError> for LaserCalibError {
+    fn from(e: super::folder::FolderError) -> Self {
+        use super::folder::FolderError as F;
+        match e {
+            F::MissingDirectory { path } => LaserCalibError::MissingDirectory { path },
+            F::List { path, source } => LaserCalibError::List { path, source },
+            F::Unreadable { path, message } => LaserCalibError::Unreadable { path, message },
+            F::Unpaired { path, missing } => LaserCalibError::Unpaired { path, missing },
+            F::MixedSizes { path, size, first, first_size } => {
+                LaserCalibError::MixedSizes { path, size, first, first_size }
+            }
+            F::NoImages { dir } => LaserCalibError::NoImages { dir },
+        }
+    }
+}

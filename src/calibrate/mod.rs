@@ -18,6 +18,7 @@ pub mod extrinsics_error;
 pub mod extrinsics_fragment;
 mod extrinsics_mean;
 pub mod extrinsics_pose;
+mod folder;
 pub mod fragment;
 pub mod laser;
 pub mod laser_error;

@@ -11,7 +11,7 @@ use crate::calibrate::{
 use crate::config::Config;
 use anyhow::{bail, Context};
 use dsloc_hal::sim::board::BoardSpec;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 mod extrinsics;
 mod laser;
@@ -119,7 +119,12 @@ fn stereo(args: &StereoArgs) -> anyhow::Result<()> {
     let report = calibrate_stereo_dir(&args.images, &params)?;
     print_report(&report);
     let text = fragment(&report, &args.images.display().to_string())?;
-    match &args.out {
+    write_fragment(args.out.as_deref(), &text)
+}
+
+/// Write a configuration fragment to `out`, or print it when there is none.
+fn write_fragment(out: Option<&Path>, text: &str) -> anyhow::Result<()> {
+    match out {
         Some(out) => {
             std::fs::write(out, text).with_context(|| format!("{}", out.display()))?;
             println!("wrote {}", out.display());

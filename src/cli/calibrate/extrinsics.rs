@@ -1,13 +1,12 @@
 //! `dsloc calibrate extrinsics`: a camera's mount on the robot from images of a chessboard at a
 //! measured pose; the logic is in `crate::calibrate::extrinsics`.
 
-use super::parse_board;
+use super::{parse_board, write_fragment};
 use crate::calibrate::{
     calibrate_extrinsics_dir, extrinsics_fragment, parse_board_pose, ExtrinsicsCamera,
     ExtrinsicsParams, ExtrinsicsReport,
 };
 use crate::config::Config;
-use anyhow::Context;
 use std::path::PathBuf;
 
 /// The camera whose mount to calibrate.
@@ -66,14 +65,7 @@ pub(in crate::cli) fn extrinsics(args: &ExtrinsicsArgs) -> anyhow::Result<()> {
     let report = calibrate_extrinsics_dir(&args.images, camera, &params)?;
     print_report(&report);
     let text = extrinsics_fragment(&report, camera, &args.images.display().to_string())?;
-    match &args.out {
-        Some(out) => {
-            std::fs::write(out, text).with_context(|| format!("{}", out.display()))?;
-            println!("wrote {}", out.display());
-        }
-        None => print!("\n{text}"),
-    }
-    Ok(())
+    write_fragment(args.out.as_deref(), &text)
 }
 
 fn print_report(r: &ExtrinsicsReport) {

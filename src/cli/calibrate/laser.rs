@@ -1,6 +1,6 @@
 //! `dsloc calibrate laser` and `dsloc calibrate sim-views --camera laser`.
 
-use super::parse_board;
+use super::{parse_board, write_fragment};
 use crate::calibrate::{
     calibrate_laser_dir, calibration_exposure, default_laser_board_poses, laser_fragment,
     render_laser_board_views, write_laser_views, LaserCalibParams, LaserCalibReport,
@@ -58,14 +58,7 @@ pub(super) fn laser(args: &LaserArgs) -> anyhow::Result<()> {
     let report = calibrate_laser_dir(&args.images, &params)?;
     print_report(&report);
     let text = laser_fragment(&report, &args.images.display().to_string())?;
-    match &args.out {
-        Some(out) => {
-            std::fs::write(out, text).with_context(|| format!("{}", out.display()))?;
-            println!("wrote {}", out.display());
-        }
-        None => print!("\n{text}"),
-    }
-    Ok(())
+    write_fragment(args.out.as_deref(), &text)
 }
 
 fn print_report(r: &LaserCalibReport) {

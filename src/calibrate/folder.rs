@@ -1,0 +1,111 @@
+//! The image folders the calibration commands share: two folders of one directory holding
+//! images of the same names (`left/`, `right/` for the stereo pair; `off/`, `on/` for the laser
+//! camera), or one folder of a camera (extrinsics). Each command turns [`FolderError`] into its
+//! own error type, whose messages name its layout.
+
+use dsloc_hal::GrayImage;
+use std::path::{Path, PathBuf};
+
+/// Why a folder could not be read; each command's error has a variant for each of these.
+#[derive(Debug)]
+pub(super) enum FolderError {
+    MissingDirectory { path: PathBuf },
+    List { path: PathBuf, source: std::io::Error },
+    Unreadable { path: PathBuf, message: String },
+    Unpaired { path: PathBuf, missing: PathBuf },
+    MixedSizes { path: PathBuf, size: (u32, u32), first: PathBuf, first_size: (u32, u32) },
+    NoImages { dir: PathBuf },
+}
+
+/// One name's two images, in the order of the folders given to [`read_pairs`].
+pub(super) struct NamedPair {
+    pub name: String,
+    pub paths: [PathBuf; 2],
+    pub images: [GrayImage; 2],
+}
+
+/// The image files of `dir`, by name.
+pub(super) fn list_images(dir: &Path) -> Result<Vec<String>, FolderError> {
+    if !dir.is_dir() {
+        return Err(FolderError::MissingDirectory { path: dir.to_path_buf() });
+    }
+    let list = |source| FolderError::List { path: dir.to_path_buf(), source };
+    let mut names = Vec::new();
+    for entry in std::fs::read_dir(dir).map_err(list)? {
+        let name = entry.map_err(list)?.file_name().to_string_lossy().into_owned();
+        let lower = name.to_ascii_lowercase();
+        if [".png", ".jpg", ".jpeg", ".pgm", ".bmp"].iter().any(|e| lower.ends_with(e)) {
+            names.push(name);
+        }
+    }
+    names.sort();
+    Ok(names)
+}
+
+/// One image, 8-bit gray.
+pub(super) fn load(path: &Path) -> Result<GrayImage, FolderError> {
+    GrayImage::load(path).map_err(|e| FolderError::Unreadable {
+        path: path.to_path_buf(),
+        message: e.source.to_string(),
+    })
+}
+
+/// Every name of `dir/folders[0]` with its partner in `dir/folders[1]`, in name order: each
+/// image must have its partner, and all must share one size.
+pub(super) fn read_pairs(dir: &Path, folders: [&str; 2]) -> Result<Vec<NamedPair>, FolderError> {
+    if !dir.is_dir() {
+        return Err(FolderError::MissingDirectory { path: dir.to_path_buf() });
+    }
+    let (a_dir, b_dir) = (dir.join(folders[0]), dir.join(folders[1]));
+    let (a_names, b_names) = (list_images(&a_dir)?, list_images(&b_dir)?);
+    for (names, own, other) in [(&a_names, &a_dir, &b_dir), (&b_names, &b_dir, &a_dir)] {
+        if let Some(n) = names.iter().find(|n| !other.join(n).is_file()) {
+            return Err(FolderError::Unpaired { path: own.join(n), missing: other.join(n) });
+        }
+    }
+    if a_names.is_empty() {
+        return Err(FolderError::NoImages { dir: dir.to_path_buf() });
+    }
+    let mut pairs: Vec<NamedPair> = Vec::with_capacity(a_names.len());
+    for name in a_names {
+        let paths = [a_dir.join(&name), b_dir.join(&name)];
+        let images = [load(&paths[0])?, load(&paths[1])?];
+        let pair = NamedPair { name, paths, images };
+        let first = pairs.first().unwrap_or(&pair);
+        let first_size = (first.images[0].width(), first.images[0].height());
+        for (img, path) in pair.images.iter().zip(&pair.paths) {
+            let size = (img.width(), img.height());
+            if size != first_size {
+                let first = first.paths[0].clone();
+                return Err(FolderError::MixedSizes {
+                    path: path.clone(),
+                    size,
+                    first,
+                    first_size,
+                });
+            }
+        }
+        pairs.push(pair);
+    }
+    Ok(pairs)
+}
+
+/// Write image pairs as [`read_pairs`] reads them: `dir/folders[k]/NNN.png`.
+pub(super) fn write_pairs(
+    dir: &Path,
+    folders: [&str; 2],
+    pairs: &[(GrayImage, GrayImage)],
+) -> Result<Vec<PathBuf>, std::io::Error> {
+    let mut written = Vec::new();
+    for side in folders {
+        std::fs::create_dir_all(dir.join(side))?;
+    }
+    for (i, (a, b)) in pairs.iter().enumerate() {
+        for (side, img) in folders.iter().zip([a, b]) {
+            let path = dir.join(side).join(format!("{i:03}.png"));
+            img.save_png(&path).map_err(std::io::Error::other)?;
+            written.push(path);
+        }
+    }
+    Ok(written)
+}
