@@ -47,6 +47,7 @@ fn board(square_mm: f64) -> BoardSpec {
         roll_deg: 0.0,
         black: 30.0,
         white: 220.0,
+        marker_mm: None,
     }
 }
 

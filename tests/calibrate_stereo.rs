@@ -68,6 +68,7 @@ fn board() -> BoardSpec {
         roll_deg: 0.0,
         black: 30.0,
         white: 220.0,
+        marker_mm: None,
     }
 }
 

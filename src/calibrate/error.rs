@@ -59,14 +59,12 @@ pub enum StereoCalibError {
         dir: PathBuf,
     },
     /// The board was found in none of the images.
-    #[error("{}: no {cols}×{rows} chessboard found in any of the {images} images", dir.display())]
+    #[error("{}: no {board} found in any of the {images} images", dir.display())]
     NoBoardFound {
         /// The image directory.
         dir: PathBuf,
-        /// Inner corners per row of the board looked for.
-        cols: u32,
-        /// Inner corners per column of the board looked for.
-        rows: u32,
+        /// The board looked for, e.g. "9×6 chessboard".
+        board: String,
         /// How many images were searched.
         images: usize,
     },

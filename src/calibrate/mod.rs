@@ -11,6 +11,7 @@
 
 pub mod capture;
 pub mod capture_sim;
+pub mod charuco;
 pub mod corners;
 pub mod error;
 pub mod extrinsics;
@@ -31,9 +32,11 @@ pub mod layout;
 pub mod simulate;
 mod solve;
 pub mod stereo;
+pub mod target;
 
 pub use capture::{capture_view, prepare_capture_dir, CaptureError, CAPTURE_FOLDERS};
 pub use capture_sim::{board_for_view, board_view_cameras};
+pub use charuco::Dictionary;
 pub use error::StereoCalibError;
 pub use extrinsics::{
     calibrate_extrinsics, calibrate_extrinsics_dir, read_camera_images, ExtrinsicsCamera,
@@ -58,3 +61,4 @@ pub use stereo::{
     calibrate_stereo, calibrate_stereo_dir, RejectedView, StereoCalibParams, StereoCalibReport,
     ViewError,
 };
+pub use target::{detect, Detection, Pattern, Target};

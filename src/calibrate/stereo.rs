@@ -1,10 +1,10 @@
 //! `calibrate stereo`: detected chessboards → intrinsics and distortion of each camera, the
 //! pair's extrinsics, a rectification check, per-view errors and the rejected views.
 
-use super::corners::find_corners;
 use super::error::StereoCalibError;
 use super::layout::{read_pairs, ImagePair};
-use super::solve::{board_points, rodrigues, solve, Solution, Views};
+use super::solve::{rodrigues, solve, Solution, Views};
+use super::target::{detect, usable_ids, Pattern, Target};
 use dsloc_hal::{Mount, StereoCalibration};
 use opencv::core::Size;
 use std::path::Path;
@@ -18,6 +18,8 @@ pub struct StereoCalibParams {
     pub rows: u32,
     /// Side of one square, mm (sets the scale of the baseline).
     pub square_mm: f64,
+    /// Chessboard or ChArUco.
+    pub pattern: Pattern,
     /// Fewest usable view pairs a calibration is made from.
     pub min_views: usize,
     /// A view pair whose RMS error exceeds this many times the median is an outlier...
@@ -37,6 +39,7 @@ impl StereoCalibParams {
             cols,
             rows,
             square_mm,
+            pattern: Pattern::Chessboard,
             min_views: 6,
             outlier_factor: 3.0,
             outlier_floor_px: 0.5,
@@ -44,11 +47,26 @@ impl StereoCalibParams {
         }
     }
 
+    /// The board.
+    pub fn target(&self) -> Target {
+        Target {
+            cols: self.cols,
+            rows: self.rows,
+            square_mm: self.square_mm,
+            pattern: self.pattern,
+        }
+    }
+
     fn check(&self) -> Result<(), StereoCalibError> {
         let bad = |key: &str, reason: String| {
             Err(StereoCalibError::InvalidParams { key: key.into(), reason })
         };
-        if self.cols < 3 || self.rows < 3 || self.cols == self.rows {
+        if let Some((key, reason)) = self.target().charuco_problem() {
+            return bad(key, reason);
+        }
+        if self.pattern == Pattern::Chessboard
+            && (self.cols < 3 || self.rows < 3 || self.cols == self.rows)
+        {
             return bad(
                 "board",
                 format!(
@@ -128,15 +146,29 @@ pub fn calibrate_stereo(
         return Err(StereoCalibError::NoImages { dir: dir.to_path_buf() });
     };
     let size = Size::new(first.left.width() as i32, first.left.height() as i32);
+    let target = params.target();
     let mut rejected = Vec::new();
-    let mut found = Vec::new(); // (name, left corners, right corners)
+    let mut found = Vec::new(); // (name, corner ids, left corners, right corners)
     let mut any_board = false;
     for pair in pairs {
-        let left = find_corners(&pair.left, params.cols, params.rows)?;
-        let right = find_corners(&pair.right, params.cols, params.rows)?;
+        let left = detect(&pair.left, &target)?;
+        let right = detect(&pair.right, &target)?;
         any_board |= left.is_some() || right.is_some();
         match (left, right) {
-            (Some(l), Some(r)) => found.push((pair.name.clone(), l, r)),
+            (Some(l), Some(r)) => {
+                let (ids, l, r) = l.common(&r);
+                if usable_ids(&ids, &target) {
+                    found.push((pair.name.clone(), ids, l, r));
+                } else {
+                    let reason = format!(
+                        "only {} corners seen in both images, on fewer than two rows and \
+                         columns or fewer than {}",
+                        ids.len(),
+                        target.min_corners()
+                    );
+                    rejected.push(RejectedView { name: pair.name.clone(), reason });
+                }
+            }
             (l, _) => {
                 let missing = if l.is_none() { &pair.left_path } else { &pair.right_path };
                 let reason = format!("no board found in {}", missing.display());
@@ -147,8 +179,7 @@ pub fn calibrate_stereo(
     if !any_board {
         return Err(StereoCalibError::NoBoardFound {
             dir: dir.to_path_buf(),
-            cols: params.cols,
-            rows: params.rows,
+            board: target.describe(),
             images: 2 * pairs.len(),
         });
     }
@@ -163,8 +194,8 @@ pub fn calibrate_stereo(
     }
     let views = |keep: &[bool]| {
         let mut v = Views::default();
-        for ((_, l, r), _) in found.iter().zip(keep).filter(|(_, &k)| k) {
-            v.object.push(board_points(params.cols, params.rows, params.square_mm));
+        for ((_, ids, l, r), _) in found.iter().zip(keep).filter(|(_, &k)| k) {
+            v.object.push(ids.iter().map(|&id| target.corner_point(id)).collect());
             v.left.push(l.clone());
             v.right.push(r.clone());
         }

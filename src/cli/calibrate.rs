@@ -6,7 +6,7 @@
 
 use crate::calibrate::{
     calibrate_stereo_dir, default_board_poses, fragment, render_board_views, write_pairs,
-    StereoCalibParams, StereoCalibReport,
+    Dictionary, Pattern, StereoCalibParams, StereoCalibReport,
 };
 use crate::config::Config;
 use anyhow::{bail, Context};
@@ -60,6 +60,36 @@ pub(super) struct StereoArgs {
     /// Fewest usable view pairs.
     #[arg(long, default_value_t = 6)]
     min_views: usize,
+    #[command(flatten)]
+    charuco: CharucoArgs,
+}
+
+/// The ChArUco options of the commands that take a ChArUco board.
+#[derive(Debug, clap::Args)]
+pub(super) struct CharucoArgs {
+    /// A ChArUco board with markers of this side, mm, instead of a chessboard (`--board` still
+    /// counts inner corners: a board of 10×7 squares is 9x6).
+    #[arg(long, value_name = "MARKER_MM")]
+    charuco: Option<f64>,
+    /// The ChArUco board's ArUco dictionary: 4x4_50, 5x5_100, 6x6_250, ... (OpenCV's
+    /// predefined ones, 4–7 bits, 50/100/250/1000 markers).
+    #[arg(long, default_value = "4x4_50", requires = "charuco")]
+    dictionary: String,
+}
+
+impl CharucoArgs {
+    /// The board's pattern.
+    pub(super) fn pattern(&self) -> anyhow::Result<Pattern> {
+        let Some(marker_mm) = self.charuco else { return Ok(Pattern::Chessboard) };
+        let Some(dictionary) = Dictionary::parse(&self.dictionary) else {
+            bail!(
+                "--dictionary {}: expected BITSxBITS_COUNT, e.g. 4x4_50 (4–7 bits; 50, 100, 250 \
+                 or 1000 markers)",
+                self.dictionary
+            );
+        };
+        Ok(Pattern::Charuco { marker_mm, dictionary })
+    }
 }
 
 /// `dsloc calibrate sim-views`.
@@ -81,6 +111,9 @@ pub(super) struct SimViewsArgs {
     /// (off/, on/, for `calibrate laser`).
     #[arg(long, value_enum, default_value = "stereo")]
     camera: laser::SimCamera,
+    /// A ChArUco board (dictionary 4x4_50) with markers of this side, mm (stereo views only).
+    #[arg(long, value_name = "MARKER_MM")]
+    charuco: Option<f64>,
 }
 
 pub(super) fn run(command: &CalibrateCommand) -> anyhow::Result<()> {
@@ -88,6 +121,9 @@ pub(super) fn run(command: &CalibrateCommand) -> anyhow::Result<()> {
         CalibrateCommand::Stereo(args) => stereo(args),
         CalibrateCommand::SimViews(args) => match args.camera {
             laser::SimCamera::Stereo => sim_views(args),
+            laser::SimCamera::Laser if args.charuco.is_some() => {
+                bail!("--charuco: the laser views are chessboards (calibrate laser reads those)")
+            }
             laser::SimCamera::Laser => {
                 laser::sim_views(&args.out, &args.config, &args.board, args.square.unwrap_or(30.0))
             }
@@ -113,6 +149,7 @@ fn stereo(args: &StereoArgs) -> anyhow::Result<()> {
     let (cols, rows) = parse_board(&args.board)?;
     let mut params = StereoCalibParams::new(cols, rows, args.square);
     params.min_views = args.min_views;
+    params.pattern = args.charuco.pattern()?;
     if let Some(path) = &args.config {
         params.left_mount = Config::load(path)?.calibration.stereo.left_mount;
     }
@@ -180,7 +217,11 @@ fn sim_views(args: &SimViewsArgs) -> anyhow::Result<()> {
         roll_deg: 0.0,
         black: 30.0,
         white: 220.0,
+        marker_mm: args.charuco,
     };
+    if let Some((key, reason)) = board.problem("board") {
+        bail!("--board/--square/--charuco: {key}: {reason}");
+    }
     let poses = default_board_poses();
     let views = render_board_views(&config.calibration.stereo, &board, &poses, &config.sim.stereo)
         .map_err(anyhow::Error::msg)?;

@@ -10,6 +10,7 @@
 //! `((i − (cols − 1) / 2) · square, (j − (rows − 1) / 2) · square, 0)`: the origin is the
 //! centre of the inner-corner grid.
 
+use super::aruco;
 use super::raycast::{Hit, Surface};
 use crate::geometry::Mount;
 use nalgebra::{Matrix3, Vector3};
@@ -48,6 +49,10 @@ pub struct BoardSpec {
     /// Gray level of the white squares and the margin (default 220).
     #[serde(default = "default_white")]
     pub white: f64,
+    /// A ChArUco board: the side of the ArUco markers (dictionary `DICT_4X4_50`) centred in
+    /// the white squares, mm; none for a plain chessboard.
+    #[serde(default)]
+    pub marker_mm: Option<f64>,
 }
 
 fn default_black() -> f64 {
@@ -93,6 +98,25 @@ impl BoardSpec {
         }
         if self.black >= self.white {
             return err("white", format!("{} must be above black = {}", self.white, self.black));
+        }
+        if let Some(m) = self.marker_mm {
+            if !(m.is_finite() && m >= 0.2 * self.square_mm && m <= 0.9 * self.square_mm) {
+                return err(
+                    "marker_mm",
+                    format!("{m} must be within 0.2..=0.9 × square_mm = {}", self.square_mm),
+                );
+            }
+            let markers = aruco::marker_count(self.cols + 1, self.rows + 1);
+            if markers > aruco::DICT_4X4_50.len() {
+                return err(
+                    "marker_mm",
+                    format!(
+                        "a {}x{} ChArUco board has {markers} markers; the simulator draws \
+                         DICT_4X4_50, which has 50",
+                        self.cols, self.rows
+                    ),
+                );
+            }
         }
         None
     }
@@ -186,8 +210,51 @@ impl Board {
         // so the box filter over the footprint is exact.
         let (ia, qa) = filtered_pattern(a + wa, 2.0 * wa, s, footprint_mm);
         let (ib, qb) = filtered_pattern(b + wb, 2.0 * wb, s, footprint_mm);
-        let dark = 0.5 * (ia * ib + qa * qb);
+        let mut dark = 0.5 * (ia * ib + qa * qb);
+        if let Some(m) = self.spec.marker_mm {
+            dark += self.marker_darkness(a + wa, b + wb, m, footprint_mm);
+        }
         (white - (white - black) * dark) as f32
+    }
+
+    /// The dark share of the markers over the box of side `w` centred on pattern coordinates
+    /// `(u, v)` (from the top-left of the squares): the exact overlap with each dark cell.
+    fn marker_darkness(&self, u: f64, v: f64, m: f64, w: f64) -> f64 {
+        let s = self.spec.square_mm;
+        let (squares_x, squares_y) = (self.spec.cols + 1, self.spec.rows + 1);
+        let cell = m / f64::from(aruco::MARKER_CELLS);
+        let inset = (s - m) / 2.0;
+        let w = w.max(1e-6 * s);
+        let (u0, u1, v0, v1) = (u - w / 2.0, u + w / 2.0, v - w / 2.0, v + w / 2.0);
+        // The squares the box touches, clamped to the board.
+        let span = |lo: f64, hi: f64, n: u32| {
+            let first = (lo / s).floor().max(0.0) as u32;
+            let last = (hi / s).floor().min(f64::from(n) - 1.0);
+            (first, if last < 0.0 { None } else { Some(last as u32) })
+        };
+        let overlap = |lo: f64, hi: f64, a: f64, b: f64| (hi.min(b) - lo.max(a)).max(0.0);
+        let ((x0, x1), (y0, y1)) = (span(u0, u1, squares_x), span(v0, v1, squares_y));
+        let (Some(x1), Some(y1)) = (x1, y1) else { return 0.0 };
+        let mut dark_area = 0.0;
+        for (x, y) in (y0..=y1).flat_map(|y| (x0..=x1).map(move |x| (x, y))) {
+            let Some(id) = aruco::marker_id(x, y, squares_x) else { continue };
+            let (ox, oy) = (f64::from(x) * s + inset, f64::from(y) * s + inset);
+            for row in 0..aruco::MARKER_CELLS {
+                let top = oy + f64::from(row) * cell;
+                let oyv = overlap(v0, v1, top, top + cell);
+                if oyv == 0.0 {
+                    continue;
+                }
+                for col in 0..aruco::MARKER_CELLS {
+                    let left = ox + f64::from(col) * cell;
+                    let oxv = overlap(u0, u1, left, left + cell);
+                    if oxv > 0.0 && aruco::marker_cell_dark(id, col, row) {
+                        dark_area += oxv * oyv;
+                    }
+                }
+            }
+        }
+        dark_area / (w * w)
     }
 }
 

@@ -94,6 +94,7 @@ pub(super) fn sim_views(out: &Path, config: &Path, board: &str, square: f64) -> 
         roll_deg: 0.0,
         black: 30.0,
         white: 220.0,
+        marker_mm: None,
     };
     let params = calibration_exposure(&config.sim.laser);
     let poses = default_laser_board_poses();

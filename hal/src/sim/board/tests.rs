@@ -19,6 +19,7 @@ fn spec() -> BoardSpec {
         roll_deg: 10.0,
         black: 30.0,
         white: 220.0,
+        marker_mm: None,
     }
 }
 
