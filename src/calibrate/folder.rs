@@ -6,15 +6,62 @@
 use dsloc_hal::GrayImage;
 use std::path::{Path, PathBuf};
 
-/// Why a folder could not be read; each command's error has a variant for each of these.
-#[derive(Debug)]
-pub(super) enum FolderError {
-    MissingDirectory { path: PathBuf },
-    List { path: PathBuf, source: std::io::Error },
-    Unreadable { path: PathBuf, message: String },
-    Unpaired { path: PathBuf, missing: PathBuf },
-    MixedSizes { path: PathBuf, size: (u32, u32), first: PathBuf, first_size: (u32, u32) },
-    NoImages { dir: PathBuf },
+/// Why a folder could not be read (the stereo, laser and extrinsics commands map these into
+/// their own errors, whose messages name their layouts; `calibrate camera` shows them as is).
+#[derive(Debug, thiserror::Error)]
+pub enum FolderError {
+    /// The directory does not exist or is not a directory.
+    #[error("{}: no such directory (expected PNG images)", path.display())]
+    MissingDirectory {
+        /// The directory looked for.
+        path: PathBuf,
+    },
+    /// A directory could not be listed.
+    #[error("{}: cannot list: {source}", path.display())]
+    List {
+        /// The directory.
+        path: PathBuf,
+        /// The I/O error.
+        #[source]
+        source: std::io::Error,
+    },
+    /// An image could not be read or decoded.
+    #[error("{}: unreadable image: {message}", path.display())]
+    Unreadable {
+        /// The file.
+        path: PathBuf,
+        /// What the decoder said.
+        message: String,
+    },
+    /// An image of one folder has no image of the same name in the other.
+    #[error("{}: no matching image {}", path.display(), missing.display())]
+    Unpaired {
+        /// The image without a partner.
+        path: PathBuf,
+        /// The partner looked for.
+        missing: PathBuf,
+    },
+    /// The images do not all have one size.
+    #[error(
+        "{}: {}×{} pixels, but {} is {}×{}: all images must have one size",
+        path.display(), size.0, size.1, first.display(), first_size.0, first_size.1
+    )]
+    MixedSizes {
+        /// The image of another size.
+        path: PathBuf,
+        /// Its size, pixels.
+        size: (u32, u32),
+        /// The first image.
+        first: PathBuf,
+        /// The first image's size, pixels.
+        first_size: (u32, u32),
+    },
+    /// The folder holds no images.
+    #[error("{}: no images", dir.display())]
+    NoImages {
+        /// The folder.
+        dir: PathBuf,
+    },
 }
 
 /// One name's two images, in the order of the folders given to [`read_pairs`].
@@ -22,6 +69,27 @@ pub(super) struct NamedPair {
     pub name: String,
     pub paths: [PathBuf; 2],
     pub images: [GrayImage; 2],
+}
+
+/// The images of one folder, `(name, path, image)` in name order, all of one size.
+pub fn read_folder(dir: &Path) -> Result<Vec<(String, PathBuf, GrayImage)>, FolderError> {
+    let mut out: Vec<(String, PathBuf, GrayImage)> = Vec::new();
+    for name in list_images(dir)? {
+        let path = dir.join(&name);
+        let image = load(&path)?;
+        if let Some((_, first, f)) = out.first() {
+            let (size, first_size) = ((image.width(), image.height()), (f.width(), f.height()));
+            if size != first_size {
+                let first = first.clone();
+                return Err(FolderError::MixedSizes { path, size, first, first_size });
+            }
+        }
+        out.push((name, path, image));
+    }
+    if out.is_empty() {
+        return Err(FolderError::NoImages { dir: dir.to_path_buf() });
+    }
+    Ok(out)
 }
 
 /// The image files of `dir`, by name.

@@ -9,7 +9,7 @@ use super::laser_error::LaserCalibError;
 use super::laser_fit::{fit_plane, fit_plane_trimmed, PlaneFit};
 use super::laser_layout::{read_laser_views, LaserView};
 use super::laser_view::{board_points_in_view, ViewOutcome};
-use super::stereo::RejectedView;
+use super::stereo::{median, RejectedView};
 use crate::laser::stripe::StripeParams;
 use dsloc_hal::{Intrinsics, LaserPlane};
 use nalgebra::Vector3;
@@ -244,15 +244,5 @@ fn report(
         rejected,
         rms_mm: fit.rms(&inliers_all),
         line_spread_mm: fit.line_spread_mm,
-    }
-}
-
-fn median(values: &[f64]) -> f64 {
-    let mut v = values.to_vec();
-    v.sort_by(f64::total_cmp);
-    match v.len() {
-        0 => 0.0,
-        n if n % 2 == 1 => v[n / 2],
-        n => 0.5 * (v[n / 2 - 1] + v[n / 2]),
     }
 }

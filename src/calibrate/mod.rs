@@ -9,6 +9,9 @@
 //! `DIR/on/NAME.png` (laser on) ([`laser_layout`]). [`simulate`] and [`laser_simulate`] render
 //! such images from the simulator.
 
+pub mod camera;
+pub mod camera_error;
+pub mod camera_fragment;
 pub mod capture;
 pub mod capture_sim;
 pub mod charuco;
@@ -19,7 +22,7 @@ pub mod extrinsics_error;
 pub mod extrinsics_fragment;
 mod extrinsics_mean;
 pub mod extrinsics_pose;
-mod folder;
+pub mod folder;
 pub mod fragment;
 pub mod laser;
 pub mod laser_error;
@@ -34,6 +37,11 @@ mod solve;
 pub mod stereo;
 pub mod target;
 
+pub use camera::{
+    calibrate_camera, calibrate_camera_dir, CameraCalibParams, CameraCalibReport, CameraViewError,
+};
+pub use camera_error::CameraCalibError;
+pub use camera_fragment::{camera_fragment, CalibratedCamera};
 pub use capture::{capture_view, prepare_capture_dir, CaptureError, CAPTURE_FOLDERS};
 pub use capture_sim::{board_for_view, board_view_cameras};
 pub use charuco::Dictionary;

@@ -252,7 +252,8 @@ fn report(
     }
 }
 
-fn median(values: &[f64]) -> f64 {
+/// The median of `values` (0 for none).
+pub(super) fn median(values: &[f64]) -> f64 {
     let mut v = values.to_vec();
     v.sort_by(f64::total_cmp);
     match v.len() {

@@ -13,6 +13,7 @@ use anyhow::{bail, Context};
 use dsloc_hal::sim::board::BoardSpec;
 use std::path::{Path, PathBuf};
 
+mod camera;
 mod extrinsics;
 mod laser;
 
@@ -36,6 +37,10 @@ pub(super) enum CalibrateCommand {
     /// images of a chessboard at a measured pose in the robot frame: print each image's
     /// reprojection error and estimate; write the mount as a configuration fragment.
     Extrinsics(extrinsics::ExtrinsicsArgs),
+    /// Calibrate one camera's intrinsics and distortion (the laser camera's by default, in
+    /// DIR/off/) from chessboard or ChArUco views: print each view's error and the rejected
+    /// views; write the camera's intrinsics table as a configuration fragment.
+    Camera(camera::CameraArgs),
 }
 
 /// `dsloc calibrate stereo`.
@@ -130,6 +135,7 @@ pub(super) fn run(command: &CalibrateCommand) -> anyhow::Result<()> {
         },
         CalibrateCommand::Laser(args) => laser::laser(args),
         CalibrateCommand::Extrinsics(args) => extrinsics::extrinsics(args),
+        CalibrateCommand::Camera(args) => camera::camera(args),
     }
 }
 

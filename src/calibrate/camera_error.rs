@@ -1,0 +1,69 @@
+//! Why one camera's intrinsics could not be calibrated.
+
+use super::error::StereoCalibError;
+use super::folder::FolderError;
+use std::path::PathBuf;
+
+/// What went wrong, naming the folder, file, parameter or count.
+#[derive(Debug, thiserror::Error)]
+pub enum CameraCalibError {
+    /// The camera's image folder could not be read.
+    #[error(transparent)]
+    Folder(#[from] FolderError),
+    /// The board was found in none of the images.
+    #[error("{}: no {board} found in any of the {images} images", dir.display())]
+    NoBoardFound {
+        /// The image folder.
+        dir: PathBuf,
+        /// The board looked for, e.g. "9×6 chessboard".
+        board: String,
+        /// How many images were searched.
+        images: usize,
+    },
+    /// Too few usable views remain for a calibration.
+    #[error("{}: only {usable} usable views, at least {min} are needed ({rejected} rejected)", dir.display())]
+    TooFewViews {
+        /// The image folder.
+        dir: PathBuf,
+        /// Views with the board found and a plausible error.
+        usable: usize,
+        /// The minimum.
+        min: usize,
+        /// Views rejected.
+        rejected: usize,
+    },
+    /// The board or calibration parameters are unusable.
+    #[error("{key}: {reason}")]
+    InvalidParams {
+        /// The parameter.
+        key: String,
+        /// What is wrong.
+        reason: String,
+    },
+    /// OpenCV failed in an operation.
+    #[error("OpenCV {operation}: {message}")]
+    OpenCv {
+        /// The OpenCV function.
+        operation: &'static str,
+        /// OpenCV's message.
+        message: String,
+    },
+}
+
+/// The board detection and the solver report OpenCV failures (and parameter problems) as
+/// [`StereoCalibError`]s; anything else they never give is kept as its message.
+impl From<StereoCalibError> for CameraCalibError {
+    fn from(e: StereoCalibError) -> Self {
+        match e {
+            StereoCalibError::OpenCv { operation, message } => {
+                CameraCalibError::OpenCv { operation, message }
+            }
+            StereoCalibError::InvalidParams { key, reason } => {
+                CameraCalibError::InvalidParams { key, reason }
+            }
+            other => {
+                CameraCalibError::OpenCv { operation: "calibration", message: other.to_string() }
+            }
+        }
+    }
+}
