@@ -25,7 +25,7 @@ pub fn extrinsics_fragment(
          rejected;\n\
          # corners reproject at most {worst:.3} px RMS; the images' estimates spread {:.3} mm, \
          {:.4}° (RMS).\n\
-         # Replace the [calibration.{table}] table of the configuration with the one below.\n\
+         # Name this file in the configuration's `include`, or replace its [calibration.{table}]\n# table with the one below.\n\
          {note}\n",
         report.views.len(),
         report.rejected.len(),
@@ -42,7 +42,7 @@ pub fn extrinsics_fragment(
 }
 
 /// The mount to a µm and a micro-degree: far below what the images resolve, easier to read.
-fn round(m: &Mount) -> Mount {
+pub(super) fn round(m: &Mount) -> Mount {
     let r = |v: f64| (v * 1e6).round() / 1e6;
     let r3 = |v: f64| (v * 1e3).round() / 1e3;
     Mount {

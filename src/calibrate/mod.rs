@@ -70,3 +70,24 @@ pub use stereo::{
     ViewError,
 };
 pub use target::{detect, Detection, Pattern, Target};
+pub mod sequence;
+pub mod sequence_error;
+pub mod sequence_fragment;
+pub mod sequence_params;
+pub mod sequence_poses;
+mod sequence_project;
+mod sequence_refine;
+pub mod sequence_report;
+pub mod sequence_simulate;
+mod sequence_solve;
+
+pub use sequence::{calibrate_sequence, calibrate_sequence_dir, read_sequence, SequenceImage};
+pub use sequence_error::SequenceError;
+pub use sequence_fragment::sequence_fragment;
+pub use sequence_params::SequenceParams;
+pub use sequence_poses::{read_poses, write_poses, PoseLine, POSES_FILE, POSES_HEADER};
+pub use sequence_report::{SequencePair, SequenceReport, SequenceView};
+pub use sequence_simulate::{
+    default_sequence_board, default_sequence_moves, render_sequence, sequence_poses,
+    write_sequence, SequenceFrame, SequenceSimCamera, SequenceSimParams,
+};

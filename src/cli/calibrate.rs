@@ -16,6 +16,7 @@ use std::path::{Path, PathBuf};
 mod camera;
 mod extrinsics;
 mod laser;
+mod sequence;
 
 /// The calibration tools.
 #[derive(Debug, clap::Subcommand)]
@@ -41,6 +42,14 @@ pub(super) enum CalibrateCommand {
     /// DIR/off/) from chessboard or ChArUco views: print each view's error and the rejected
     /// views; write the camera's intrinsics table as a configuration fragment.
     Camera(camera::CameraArgs),
+    /// Calibrate a camera's mount on the robot from images of a chessboard standing anywhere
+    /// (unmeasured, still) while the robot turns in place both ways and moves straight, with
+    /// the odometry pose of each image in DIR/poses.csv: print each image's consistency and
+    /// the pairs' fit; write the mount (its height as given) as a configuration fragment.
+    ExtrinsicsSequence(sequence::SequenceArgs),
+    /// Render such a sequence from the simulator: DIR/left/NNN.png (or DIR/off/NNN.png for the
+    /// laser camera) after each move, and DIR/poses.csv with the (optionally noisy) odometry.
+    SimSequence(sequence::SimSequenceArgs),
 }
 
 /// `dsloc calibrate stereo`.
@@ -136,6 +145,8 @@ pub(super) fn run(command: &CalibrateCommand) -> anyhow::Result<()> {
         CalibrateCommand::Laser(args) => laser::laser(args),
         CalibrateCommand::Extrinsics(args) => extrinsics::extrinsics(args),
         CalibrateCommand::Camera(args) => camera::camera(args),
+        CalibrateCommand::ExtrinsicsSequence(args) => sequence::extrinsics_sequence(args),
+        CalibrateCommand::SimSequence(args) => sequence::sim_sequence(args),
     }
 }
 
