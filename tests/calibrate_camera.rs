@@ -114,6 +114,18 @@ fn the_fragment_loads_as_the_laser_cameras_intrinsics() {
         frag["calibration"]["laser"]["intrinsics"].clone();
     let loaded = Config::from_toml_str(&toml::to_string(&config).unwrap(), &base).unwrap();
     assert_eq!(loaded.calibration.laser.intrinsics, report.intrinsics);
+    // Or, as written, through the configuration's `include`.
+    let dir = temp_dir("include");
+    std::fs::write(dir.join("laser-intrinsics.toml"), &text).unwrap();
+    let world = base.parent().unwrap().join("worlds/lab.toml");
+    let main = std::fs::read_to_string(&base)
+        .unwrap()
+        .replacen("include = []", "include = [\"laser-intrinsics.toml\"]", 1)
+        .replacen("\"worlds/lab.toml\"", &format!("{:?}", world.display().to_string()), 1);
+    std::fs::write(dir.join("dsloc.toml"), main).unwrap();
+    let loaded = Config::load(&dir.join("dsloc.toml")).unwrap();
+    assert_eq!(loaded.calibration.laser.intrinsics, report.intrinsics);
+    assert_eq!(loaded.calibration.laser.mount, Config::default().calibration.laser.mount);
 }
 
 /// Measured: fx, fy within 0.2 %, cx, cy within 0.2 px, k1, k2 within 0.002 of the rectified

@@ -47,7 +47,7 @@ pub fn camera_fragment(
          rejected,\n\
          # {:.3} px RMS reprojection error; σ fx {sfx:.2}, fy {sfy:.2}, cx {scx:.2}, cy {scy:.2} \
          px.\n\
-         # Replace the [{a}.{b}.{c}] table of the configuration with the one below.\n",
+         # Name this file in the configuration's `include`, or replace its [{a}.{b}.{c}] table\n# with the one below.\n",
         report.views.len(),
         report.rejected.len(),
         report.rms_px,

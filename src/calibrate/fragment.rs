@@ -24,7 +24,7 @@ pub fn fragment(report: &StereoCalibReport, source: &str) -> Result<String, toml
          # RMS reprojection error: left {:.3} px, right {:.3} px, stereo {:.3} px; after \
          rectification\n\
          # matching corners are {:.3} px (RMS) apart in rows. Baseline {:.2} mm.\n\
-         # Replace the [calibration.stereo] section of the configuration with the tables below.\n\
+         # Name this file in the configuration's `include`, or replace its [calibration.stereo]\n# section with the tables below.\n\
          # left_mount is not observable from the images: set it to where the left camera sits.\n\n",
         report.views.len(),
         report.rejected.len(),

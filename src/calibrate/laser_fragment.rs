@@ -29,9 +29,9 @@ pub fn laser_fragment(report: &LaserCalibReport, source: &str) -> Result<String,
          off one line.\n\
          # The plane is in the laser camera's frame (x right, y down, z along the optical \
          axis):\n\
-         # points X with normal · X = distance_mm. Replace the \
-         [calibration.laser.laser_plane] table\n\
-         # of the configuration with the one below.\n\n",
+         # points X with normal · X = distance_mm. Name this file in the configuration's \
+         `include`,\n\
+         # or replace its [calibration.laser.laser_plane] table with the one below.\n\n",
         report.views.len(),
         report.rejected.len(),
         report.rms_mm,

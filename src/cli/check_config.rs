@@ -5,13 +5,15 @@ use std::path::Path;
 
 pub(super) fn run(path: &Path) -> anyhow::Result<()> {
     let config = Config::load(path)?;
-    match config.devices.backend {
-        Backend::Sim => println!(
-            "{}: ok (backend sim, world {})",
-            path.display(),
-            config.world_path().display()
-        ),
-        Backend::Linux => println!("{}: ok (backend linux)", path.display()),
+    let mut details = match config.devices.backend {
+        Backend::Sim => format!("backend sim, world {}", config.world_path().display()),
+        Backend::Linux => "backend linux".to_string(),
+    };
+    if !config.include.is_empty() {
+        let files: Vec<String> =
+            config.include.iter().map(|f| config.resolve(f).display().to_string()).collect();
+        details += &format!("; merged {}", files.join(", "));
     }
+    println!("{}: ok ({details})", path.display());
     Ok(())
 }

@@ -5,6 +5,7 @@
 //! and the reason, so a user can fix the file in one pass.
 
 mod error;
+mod include;
 mod validate;
 
 pub use error::{ConfigError, Problem};
@@ -23,6 +24,8 @@ use std::path::{Path, PathBuf};
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct Config {
+    /// Fragments merged over this file, in order (`include`); relative to its folder.
+    pub include: Vec<PathBuf>,
     pub devices: DevicesConfig,
     pub sim: SimConfig,
     pub calibration: CalibrationConfig,
@@ -141,15 +144,38 @@ impl Config {
         Config::from_toml_str(&text, path)
     }
 
-    /// Parse and validate `text`, read from `path` (named in errors, base of relative paths).
+    /// Parse and validate `text`, read from `path` (named in errors, base of relative paths),
+    /// with the fragments it includes merged over it.
     pub fn from_toml_str(text: &str, path: &Path) -> Result<Config, ConfigError> {
-        let mut config: Config = error::parse_toml(text, path)?;
+        let table: toml::Table = error::parse_toml(text, path)?;
+        let mut config: Config = match include::includes(&table, path)? {
+            None => error::parse_toml(text, path)?,
+            Some(files) => Config::merged(table, &files, text, path)?,
+        };
         config.source = Some(path.to_path_buf());
         let problems = validate::validate(&config);
         if !problems.is_empty() {
             return Err(ConfigError::Invalid { path: path.to_path_buf(), problems });
         }
         Ok(config)
+    }
+
+    /// The configuration of `table` (the text `text` of `path`) with `files` merged over it.
+    fn merged(
+        mut table: toml::Table,
+        files: &[PathBuf],
+        text: &str,
+        path: &Path,
+    ) -> Result<Config, ConfigError> {
+        let fragments = include::read_fragments(files)?;
+        for f in &fragments {
+            include::merge(&mut table, f.table());
+        }
+        serde_path_to_error::deserialize(toml::Value::Table(table)).map_err(|e| {
+            let key = e.path().to_string();
+            let key = if key == "." { "(top level)".into() } else { key };
+            include::merged_error(&fragments, path, text, key, e.inner().message().trim().into())
+        })
     }
 
     /// A path from the file, resolved against the file's folder.

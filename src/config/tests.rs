@@ -146,3 +146,99 @@ fn linux_backend_needs_capture_sizes_that_match_the_calibration() {
     let e = parse(&toml::to_string(&c).unwrap()).unwrap_err();
     assert!(e.to_string().contains("devices.stereo_left.width"), "{e}");
 }
+
+/// A folder holding `main.toml` (`main` followed by the shipped file, its world given
+/// absolutely) and the fragments, for the `include` tests.
+fn with_fragments(tag: &str, main: &str, fragments: &[(&str, &str)]) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("dsloc-include-{}-{tag}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    for (name, text) in fragments {
+        std::fs::write(dir.join(name), text).unwrap();
+    }
+    let world = Path::new(env!("CARGO_MANIFEST_DIR")).join("config/worlds/lab.toml");
+    let shipped = shipped_text().replacen("include = []", main, 1).replacen(
+        "\"worlds/lab.toml\"",
+        &format!("\"{}\"", world.display()),
+        1,
+    );
+    assert!(shipped.contains(main));
+    std::fs::write(dir.join("main.toml"), shipped).unwrap();
+    dir.join("main.toml")
+}
+
+const PLANE: &str =
+    "[calibration.laser.laser_plane]\nnormal = [0.0, 0.9, 0.3]\ndistance_mm = 140.0\n";
+
+#[test]
+fn included_fragments_merge_over_the_file_table_by_table() {
+    let main = with_fragments(
+        "merge",
+        "include = [\"plane.toml\", \"later.toml\"]",
+        &[
+            ("plane.toml", PLANE),
+            ("later.toml", "[calibration.laser.laser_plane]\ndistance_mm = 141.0\n"),
+        ],
+    );
+    let c = Config::load(&main).unwrap();
+    let plane = c.calibration.laser.laser_plane;
+    assert_eq!(plane.normal, [0.0, 0.9, 0.3]);
+    assert_eq!(plane.distance_mm, 141.0, "the later fragment wins");
+    let d = Config::default();
+    assert_eq!(c.laser, d.laser, "the file's own keys stay");
+    assert_eq!(c.calibration.laser.intrinsics, d.calibration.laser.intrinsics);
+    assert_eq!(c.calibration.stereo, d.calibration.stereo, "untouched tables stay");
+    assert_eq!(c.include.len(), 2);
+}
+
+#[test]
+fn a_fragments_bad_key_is_named_in_the_fragment() {
+    let bad =
+        "# from dsloc calibrate\n[calibration.laser.laser_plane]\nnormall = [0.0, 1.0, 0.0]\n";
+    let main = with_fragments("unknown", "include = [\"bad.toml\"]", &[("bad.toml", bad)]);
+    let e = Config::load(&main).unwrap_err();
+    let ConfigError::Parse { path, key, line, .. } = &e else { panic!("{e}") };
+    assert!(path.ends_with("bad.toml"), "{e}");
+    assert!(key.starts_with("calibration.laser.laser_plane"), "{e}");
+    assert_eq!(*line, Some(3), "{e}");
+
+    let wrong_type = "[calibration.laser.laser_plane]\ndistance_mm = \"far\"\n";
+    let main = with_fragments("type", "include = [\"t.toml\"]", &[("t.toml", wrong_type)]);
+    let e = Config::load(&main).unwrap_err();
+    assert!(e.to_string().contains("t.toml:2: calibration.laser.laser_plane.distance_mm"), "{e}");
+
+    let broken =
+        with_fragments("broken", "include = [\"b.toml\"]", &[("b.toml", "[calibration\n")]);
+    let e = Config::load(&broken).unwrap_err();
+    assert!(e.to_string().contains("b.toml:1"), "{e}");
+}
+
+#[test]
+fn missing_nested_and_malformed_includes_are_refused() {
+    let main = with_fragments("missing", "include = [\"none.toml\"]", &[]);
+    let e = Config::load(&main).unwrap_err();
+    assert!(matches!(&e, ConfigError::Read { path, .. } if path.ends_with("none.toml")), "{e}");
+
+    let nested = "include = [\"plane.toml\"]\n";
+    let main = with_fragments(
+        "nested",
+        "include = [\"n.toml\"]",
+        &[("n.toml", nested), ("plane.toml", PLANE)],
+    );
+    let e = Config::load(&main).unwrap_err();
+    assert!(e.to_string().contains("n.toml:1: include: an included file cannot include"), "{e}");
+
+    let main = with_fragments("malformed", "include = \"plane.toml\"", &[("plane.toml", PLANE)]);
+    let e = Config::load(&main).unwrap_err();
+    assert!(e.to_string().contains("include: expected an array"), "{e}");
+}
+
+#[test]
+fn an_included_bad_value_is_listed_with_its_key() {
+    let bad = "[calibration.laser.intrinsics]\nwidth = 640\nheight = 480\nfx = -5.0\nfy = 500.0\n\
+               cx = 320.0\ncy = 240.0\ndistortion = [0.0, 0.0, 0.0, 0.0, 0.0]\n";
+    let main = with_fragments("invalid", "include = [\"k.toml\"]", &[("k.toml", bad)]);
+    let e = Config::load(&main).unwrap_err();
+    let ConfigError::Invalid { problems, .. } = &e else { panic!("{e}") };
+    assert!(problems.iter().any(|p| p.key == "calibration.laser.intrinsics.fx"), "{e}");
+}
