@@ -161,3 +161,85 @@ fn a_world_of_boards_shows_one_per_view_and_the_mounts_follow() {
         assert!(d < 2.0 && angle < 0.2, "{camera}: {mount:?} vs {truth:?}");
     }
 }
+
+const SEQUENCE_WORLD: &str = r#"
+name = "one board"
+
+# For the left camera (50, 60, 600 mm): 1.6 m ahead, in view on turns of ±15°.
+[[boards]]
+cols = 9
+rows = 6
+square_mm = 50.0
+center_mm = [1600.0, 60.0, 600.0]
+yaw_deg = -10.0
+pitch_deg = -5.0
+roll_deg = 2.0
+"#;
+
+/// The robot makes the moves through the serial driver and the simulated controller; the
+/// poses come from its wheel odometry (with the simulated base's slip and drift), the images
+/// from where it really is. Measured: 3.4 mm and 0.46° from the rig's mount, the error of
+/// the odometry over the straight move.
+#[test]
+fn a_rotation_sequence_is_captured_with_its_odometry_and_gives_the_mount() {
+    let dir = temp_dir("sequence");
+    std::fs::write(dir.join("world.toml"), SEQUENCE_WORLD).unwrap();
+    let config = dir.join("dsloc.toml");
+    std::fs::write(&config, "[sim]\nworld = \"world.toml\"\n[sim.base]\ntime_scale = 0.02\n")
+        .unwrap();
+    let out = dir.join("views");
+    let (config_s, out_s) = (config.to_str().unwrap(), out.to_str().unwrap());
+    let moves = "R15,R-30,R15,T300,R15,R-30";
+    let args = ["capture", "--calibration", out_s, "--config", config_s, "--interval-s", "0"];
+    let run = dsloc(&[&args[..], &["--moves", moves]].concat());
+    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    let poses = std::fs::read_to_string(out.join("poses.csv")).unwrap();
+    let rows: Vec<Vec<f64>> = poses
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').skip(1).map(|v| v.parse().unwrap()).collect())
+        .collect();
+    assert_eq!(rows.len(), 7, "{poses}");
+    for (row, want_deg) in rows.iter().zip([0.0, 15.0, -15.0, 0.0, 0.0, 15.0, -15.0]) {
+        assert!((row[2] - want_deg).abs() < 1.0, "{poses}");
+    }
+    assert!((rows[4][0] - 300.0).abs() < 15.0, "{poses}");
+
+    let frag = dir.join("mount.toml");
+    let run = dsloc(&[
+        "calibrate",
+        "extrinsics-sequence",
+        "--images",
+        out_s,
+        "--board",
+        "9x6",
+        "--square",
+        "50",
+        "--config",
+        config_s,
+        "--out",
+        frag.to_str().unwrap(),
+    ]);
+    let stdout = String::from_utf8_lossy(&run.stdout);
+    assert!(run.status.success(), "{}{stdout}", String::from_utf8_lossy(&run.stderr));
+    let frag: toml::Table = toml::from_str(&std::fs::read_to_string(&frag).unwrap()).unwrap();
+    let mount: dsloc_hal::Mount =
+        frag["calibration"]["stereo"]["left_mount"].clone().try_into().unwrap();
+    let truth = dsloc_hal::sim::default_rig().stereo.left_mount;
+    let off_mm = (0..3).map(|i| (mount.position_mm[i] - truth.position_mm[i]).powi(2)).sum::<f64>();
+    let off_deg =
+        (mount.yaw_deg - truth.yaw_deg).abs().max((mount.pitch_deg - truth.pitch_deg).abs());
+    println!("mount {mount:?}: {:.2} mm, {off_deg:.3}° off", off_mm.sqrt());
+    assert!(off_mm.sqrt() < 10.0 && off_deg < 1.5, "{mount:?}\n{stdout}");
+
+    // A move the controller cannot make: the views before it and their poses are kept.
+    let out2 = dir.join("refused");
+    let out2_s = out2.to_str().unwrap();
+    let args = ["capture", "--calibration", out2_s, "--config", config_s, "--interval-s", "0"];
+    let run = dsloc(&[&args[..], &["--moves", "R15,R400"]].concat());
+    assert!(!run.status.success());
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    assert!(stderr.contains("move R400 before view 2") && stderr.contains("2 views"), "{stderr}");
+    let kept = std::fs::read_to_string(out2.join("poses.csv")).unwrap();
+    assert_eq!(kept.lines().count(), 3, "{kept}");
+}

@@ -9,10 +9,13 @@ use crate::config::Config;
 use anyhow::{bail, Context};
 use dsloc_hal::sim::laser::SimLaserCamera;
 use dsloc_hal::sim::stereo::SimStereoCamera;
+use dsloc_hal::Move;
 use std::collections::HashMap;
 use std::io::BufRead;
 use std::path::PathBuf;
 use std::time::Duration;
+
+mod sequence;
 
 /// `dsloc capture`.
 #[derive(Debug, clap::Args)]
@@ -28,9 +31,15 @@ pub(super) struct CaptureArgs {
     #[arg(long, default_value_t = 10)]
     views: usize,
     /// Seconds to wait before each view after the first (time to move the board); without it,
-    /// wait for Enter on standard input.
+    /// wait for Enter on standard input. With --moves: the wait before the robot starts.
     #[arg(long)]
     interval_s: Option<f64>,
+    /// A rotation sequence for `calibrate extrinsics-sequence`: the robot makes these moves
+    /// (T<mm> forward, R<degrees> counter-clockwise), a view before the first and after each,
+    /// and DIR/poses.csv gets each view's pose from the wheel odometry. The robot moves: clear
+    /// the space around it. Replaces --views.
+    #[arg(long, value_delimiter = ',', allow_hyphen_values = true, conflicts_with = "views")]
+    moves: Vec<String>,
 }
 
 pub(super) fn run(args: &CaptureArgs) -> anyhow::Result<()> {
@@ -42,11 +51,19 @@ pub(super) fn run(args: &CaptureArgs) -> anyhow::Result<()> {
             bail!("--interval-s {s}: must be within 0..=3600 seconds");
         }
     }
+    let moves = args
+        .moves
+        .iter()
+        .map(|m| crate::daemon::parse_move(m).map_err(|e| anyhow::anyhow!("--moves: {e}")))
+        .collect::<anyhow::Result<Vec<Move>>>()?;
     let config = Config::load(&args.config)?;
     let mut devices = crate::devices::open(&config)
         .with_context(|| format!("opening the devices of {}", args.config.display()))?;
     let dir = &args.calibration;
     prepare_capture_dir(dir)?;
+    if !moves.is_empty() {
+        return sequence::capture_sequence(&config, &mut devices, dir, &moves, args.interval_s);
+    }
     println!(
         "capturing {} views from {} and {} into {}",
         args.views,
@@ -84,10 +101,15 @@ pub(super) fn run(args: &CaptureArgs) -> anyhow::Result<()> {
 
 /// Let the user move the board: a fixed wait, or Enter on standard input.
 fn wait(view: usize, interval_s: Option<f64>) -> Result<(), CaptureError> {
+    wait_for(view, interval_s, &format!("move the board for view {view}, then press Enter"))
+}
+
+/// A fixed wait, or `prompt` and Enter on standard input.
+fn wait_for(view: usize, interval_s: Option<f64>, prompt: &str) -> Result<(), CaptureError> {
     match interval_s {
         Some(s) => std::thread::sleep(Duration::from_secs_f64(s)),
         None => {
-            println!("move the board for view {view}, then press Enter");
+            println!("{prompt}");
             let mut line = String::new();
             let read = std::io::stdin().lock().read_line(&mut line);
             match read {
