@@ -8,9 +8,10 @@
 //! distorted renderer when it says `rectified = false`, as `dsloc calibrate sim-views` does)
 //! from the robot standing at the origin of WORLD, a world file with one `[[boards]]` entry
 //! (docs/world-format.md). It looks for that board in both images with the detector
-//! `dsloc calibrate stereo` uses (`dsloc::calibrate::corners::find_corners`), draws the
-//! corners it finds with OpenCV's `drawChessboardCorners`, says in each image whether the
-//! board was found, and writes the two images side by side at half size to OUT.png.
+//! `dsloc calibrate stereo` uses (`dsloc::calibrate::detect`; a board with `marker_mm` is a
+//! ChArUco board), draws the corners it finds with OpenCV's `drawChessboardCorners` (ChArUco:
+//! `drawDetectedCornersCharuco`), says in each image whether the board was
+//! found, and writes the two images side by side at half size to OUT.png.
 //! The worlds of the pictures are in `docs/img/src/`; e.g.
 //!
 //! ```sh
@@ -19,7 +20,7 @@
 //! ```
 
 use anyhow::{bail, Context};
-use dsloc::calibrate::corners::find_corners;
+use dsloc::calibrate::{detect, Dictionary, Pattern, Target};
 use dsloc::config::Config;
 use dsloc_hal::sim::stereo::render_stereo;
 use dsloc_hal::sim::unrectified::render_unrectified_stereo;
@@ -29,7 +30,7 @@ use opencv::core::{Mat, Point, Scalar, Size, Vector};
 use std::path::PathBuf;
 
 /// One camera's image in colour, with the board's corners drawn and a caption.
-fn annotate(image: &GrayImage, side: &str, cols: u32, rows: u32) -> anyhow::Result<Mat> {
+fn annotate(image: &GrayImage, side: &str, target: &Target) -> anyhow::Result<Mat> {
     let gray = Mat::new_rows_cols_with_data(
         image.height() as i32,
         image.width() as i32,
@@ -37,18 +38,25 @@ fn annotate(image: &GrayImage, side: &str, cols: u32, rows: u32) -> anyhow::Resu
     )?;
     let mut colour = Mat::default();
     opencv::imgproc::cvt_color_def(&gray, &mut colour, opencv::imgproc::COLOR_GRAY2BGR)?;
-    let corners = find_corners(image, cols, rows)?;
-    let caption = match &corners {
-        Some(c) => {
+    let corners = detect(image, target)?;
+    let (cols, rows) = (target.cols, target.rows);
+    let caption = match (&corners, target.pattern) {
+        (Some(c), Pattern::Chessboard) => {
             opencv::calib3d::draw_chessboard_corners(
                 &mut colour,
                 Size::new(cols as i32, rows as i32),
-                c,
+                &c.points,
                 true,
             )?;
             format!("{side}: {cols}x{rows} board found")
         }
-        None => format!("{side}: no {cols}x{rows} board found"),
+        (Some(c), Pattern::Charuco { .. }) => {
+            // Without the ids: at half size they would hide the board.
+            let (no_ids, green) = (Vector::<i32>::new(), Scalar::new(40.0, 200.0, 40.0, 0.0));
+            opencv::aruco::draw_detected_corners_charuco(&mut colour, &c.points, &no_ids, green)?;
+            format!("{side}: {} of {} ChArUco corners", c.ids.len(), cols * rows)
+        }
+        (None, _) => format!("{side}: no {cols}x{rows} board found"),
     };
     println!("{caption}");
     let colour_of_caption = if corners.is_some() {
@@ -80,7 +88,12 @@ fn main() -> anyhow::Result<()> {
     let Some(board) = world.boards.first() else {
         bail!("the world has no [[boards]] entry");
     };
-    let (cols, rows) = (board.spec.cols, board.spec.rows);
+    let spec = &board.spec;
+    let pattern = match spec.marker_mm {
+        Some(marker_mm) => Pattern::Charuco { marker_mm, dictionary: Dictionary::DICT_4X4_50 },
+        None => Pattern::Chessboard,
+    };
+    let target = Target { cols: spec.cols, rows: spec.rows, square_mm: spec.square_mm, pattern };
     let calib = &config.calibration.stereo;
     let robot = Pose2::new(0.0, 0.0, 0.0);
     let (left, right) = if calib.rectified {
@@ -92,7 +105,7 @@ fn main() -> anyhow::Result<()> {
 
     let mut halves = Vector::<Mat>::new();
     for (image, side) in [(&left, "left"), (&right, "right")] {
-        let full = annotate(image, side, cols, rows)?;
+        let full = annotate(image, side, &target)?;
         let mut half = Mat::default();
         opencv::imgproc::resize(
             &full,
