@@ -21,20 +21,7 @@ use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
 fn board(square_mm: f64, marker_mm: Option<f64>) -> BoardSpec {
-    BoardSpec {
-        name: "board".into(),
-        cols: 9,
-        rows: 6,
-        square_mm,
-        margin_mm: None,
-        center_mm: [0.0; 3],
-        yaw_deg: 0.0,
-        pitch_deg: 0.0,
-        roll_deg: 0.0,
-        black: 30.0,
-        white: 220.0,
-        marker_mm,
-    }
+    BoardSpec { marker_mm, ..BoardSpec::chessboard(9, 6, square_mm) }
 }
 
 fn temp_dir(name: &str) -> PathBuf {
@@ -153,12 +140,12 @@ fn recovers_a_stereo_camera_from_charuco_views() {
 fn bad_folders_and_views_give_errors_naming_them() {
     let missing = std::env::temp_dir().join("dsloc-camera-no-such-dir");
     let e = calibrate_camera_dir(&missing, &laser_params()).unwrap_err();
-    assert!(matches!(e, CameraCalibError::Folder(FolderError::MissingDirectory { .. })), "{e}");
+    assert!(matches!(e, CameraCalibError::Images(FolderError::MissingDirectory { .. })), "{e}");
     assert!(e.to_string().contains("dsloc-camera-no-such-dir"), "{e}");
 
     let empty = temp_dir("empty");
     let e = calibrate_camera_dir(&empty, &laser_params()).unwrap_err();
-    assert!(matches!(e, CameraCalibError::Folder(FolderError::NoImages { .. })), "{e}");
+    assert!(matches!(e, CameraCalibError::Images(FolderError::NoImages { .. })), "{e}");
 
     let mixed = temp_dir("mixed");
     GrayImage::filled(640, 480, 100).save_png(&mixed.join("a.png")).unwrap();

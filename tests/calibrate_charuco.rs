@@ -26,20 +26,7 @@ fn rig() -> StereoCalibration {
 }
 
 fn board() -> BoardSpec {
-    BoardSpec {
-        name: "charuco".into(),
-        cols: COLS,
-        rows: ROWS,
-        square_mm: SQUARE_MM,
-        margin_mm: None,
-        center_mm: [0.0; 3],
-        yaw_deg: 0.0,
-        pitch_deg: 0.0,
-        roll_deg: 0.0,
-        black: 30.0,
-        white: 220.0,
-        marker_mm: Some(MARKER_MM),
-    }
+    BoardSpec { marker_mm: Some(MARKER_MM), ..BoardSpec::chessboard(COLS, ROWS, SQUARE_MM) }
 }
 
 fn charuco() -> Pattern {

@@ -35,20 +35,7 @@ const LASER_POSE: BoardPose =
     BoardPose { center_mm: [800.0, 0.0, 120.0], yaw_deg: -5.0, pitch_deg: 15.0, roll_deg: 2.0 };
 
 fn board(square_mm: f64) -> BoardSpec {
-    BoardSpec {
-        name: "board".into(),
-        cols: 9,
-        rows: 6,
-        square_mm,
-        margin_mm: None,
-        center_mm: [0.0; 3],
-        yaw_deg: 0.0,
-        pitch_deg: 0.0,
-        roll_deg: 0.0,
-        black: 30.0,
-        white: 220.0,
-        marker_mm: None,
-    }
+    BoardSpec::chessboard(9, 6, square_mm)
 }
 
 fn temp_dir(name: &str) -> PathBuf {

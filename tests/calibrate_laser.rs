@@ -4,6 +4,7 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // tests fail by panicking
 
+use dsloc::calibrate::folder::FolderError;
 use dsloc::calibrate::simulate::BoardPose;
 use dsloc::calibrate::{
     calibrate_laser_dir, calibration_exposure, default_laser_board_poses, laser_fragment,
@@ -36,20 +37,7 @@ fn truth() -> LaserCameraCalibration {
 }
 
 fn board() -> BoardSpec {
-    BoardSpec {
-        name: "board".into(),
-        cols: COLS,
-        rows: ROWS,
-        square_mm: SQUARE_MM,
-        margin_mm: None,
-        center_mm: [0.0; 3],
-        yaw_deg: 0.0,
-        pitch_deg: 0.0,
-        roll_deg: 0.0,
-        black: 30.0,
-        white: 220.0,
-        marker_mm: None,
-    }
+    BoardSpec::chessboard(COLS, ROWS, SQUARE_MM)
 }
 
 fn render(poses: &[BoardPose]) -> Vec<(GrayImage, GrayImage)> {
@@ -194,7 +182,10 @@ fn mixed_image_sizes_name_the_odd_file() {
     let mut v = views()[..4].to_vec();
     v[2].1 = GrayImage::filled(320, 240, 100);
     let e = calibrate(&write_views("sizes", &v)).unwrap_err();
-    assert!(matches!(e, LaserCalibError::MixedSizes { size: (320, 240), .. }), "{e}");
+    assert!(
+        matches!(e, LaserCalibError::Images(FolderError::MixedSizes { size: (320, 240), .. })),
+        "{e}"
+    );
     assert!(e.to_string().contains("on/002.png") && e.to_string().contains("off/000.png"), "{e}");
 }
 
@@ -210,18 +201,18 @@ fn images_of_another_size_than_the_intrinsics_are_refused() {
 fn a_missing_directory_or_partner_or_unreadable_file_is_named() {
     let gone = std::env::temp_dir().join("dsloc-laser-no-such-dir");
     let e = calibrate(&gone).unwrap_err();
-    assert!(matches!(e, LaserCalibError::MissingDirectory { .. }), "{e}");
+    assert!(matches!(e, LaserCalibError::Images(FolderError::MissingDirectory { .. })), "{e}");
     assert!(e.to_string().contains("dsloc-laser-no-such-dir"), "{e}");
 
     let dir = write_views("partner", &views()[..3]);
     std::fs::remove_file(dir.join("on/001.png")).unwrap();
     let e = calibrate(&dir).unwrap_err();
-    assert!(matches!(e, LaserCalibError::Unpaired { .. }), "{e}");
+    assert!(matches!(e, LaserCalibError::Images(FolderError::Unpaired { .. })), "{e}");
     assert!(e.to_string().contains("off/001.png") && e.to_string().contains("on/001.png"), "{e}");
 
     std::fs::write(dir.join("on/001.png"), b"not a png").unwrap();
     let e = calibrate(&dir).unwrap_err();
-    assert!(matches!(e, LaserCalibError::Unreadable { .. }), "{e}");
+    assert!(matches!(e, LaserCalibError::Images(FolderError::Unreadable { .. })), "{e}");
     assert!(e.to_string().contains("on/001.png"), "{e}");
 
     let e = calibrate(&temp_dir("empty")).unwrap_err();

@@ -5,6 +5,7 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // tests fail by panicking
 
 use dsloc::calibrate::corners::find_corners;
+use dsloc::calibrate::folder::FolderError;
 use dsloc::calibrate::{
     calibrate_stereo_dir, default_board_poses, fragment, render_board_views, write_pairs,
     StereoCalibError, StereoCalibParams, StereoCalibReport,
@@ -56,20 +57,7 @@ fn truth() -> StereoCalibration {
 }
 
 fn board() -> BoardSpec {
-    BoardSpec {
-        name: "board".into(),
-        cols: COLS,
-        rows: ROWS,
-        square_mm: SQUARE_MM,
-        margin_mm: None,
-        center_mm: [0.0; 3],
-        yaw_deg: 0.0,
-        pitch_deg: 0.0,
-        roll_deg: 0.0,
-        black: 30.0,
-        white: 220.0,
-        marker_mm: None,
-    }
+    BoardSpec::chessboard(COLS, ROWS, SQUARE_MM)
 }
 
 /// The rendered views, once per test binary.
@@ -270,7 +258,10 @@ fn mixed_image_sizes_name_the_odd_file() {
     let mut v = views()[..7].to_vec();
     v[2].1 = GrayImage::filled(320, 240, 100);
     let e = calibrate(&write_views("sizes", &v)).unwrap_err();
-    assert!(matches!(e, StereoCalibError::MixedSizes { size: (320, 240), .. }), "{e}");
+    assert!(
+        matches!(e, StereoCalibError::Images(FolderError::MixedSizes { size: (320, 240), .. })),
+        "{e}"
+    );
     let msg = e.to_string();
     assert!(msg.contains("right/002.png") && msg.contains("left/000.png"), "{msg}");
 }
@@ -279,18 +270,18 @@ fn mixed_image_sizes_name_the_odd_file() {
 fn a_missing_directory_or_partner_or_unreadable_file_is_named() {
     let gone = std::env::temp_dir().join("dsloc-calib-no-such-dir");
     let e = calibrate(&gone).unwrap_err();
-    assert!(matches!(e, StereoCalibError::MissingDirectory { .. }), "{e}");
+    assert!(matches!(e, StereoCalibError::Images(FolderError::MissingDirectory { .. })), "{e}");
     assert!(e.to_string().contains("dsloc-calib-no-such-dir"), "{e}");
 
     let dir = write_views("partner", &views()[..7]);
     std::fs::remove_file(dir.join("right/004.png")).unwrap();
     let e = calibrate(&dir).unwrap_err();
-    assert!(matches!(e, StereoCalibError::Unpaired { .. }), "{e}");
+    assert!(matches!(e, StereoCalibError::Images(FolderError::Unpaired { .. })), "{e}");
     assert!(e.to_string().contains("left/004.png") && e.to_string().contains("right/004.png"));
 
     std::fs::write(dir.join("right/004.png"), b"not a png").unwrap();
     let e = calibrate(&dir).unwrap_err();
-    assert!(matches!(e, StereoCalibError::Unreadable { .. }), "{e}");
+    assert!(matches!(e, StereoCalibError::Images(FolderError::Unreadable { .. })), "{e}");
     assert!(e.to_string().contains("right/004.png"), "{e}");
 
     let empty = temp_dir("empty");

@@ -12,6 +12,9 @@ use dsloc_hal::{GrayImage, Intrinsics};
 use opencv::core::{Point2f, Point3f, Size, Vector};
 use std::path::{Path, PathBuf};
 
+/// The folder's layout, for messages.
+const LAYOUT: &str = "one folder of PNG images of one camera";
+
 /// The board and the rules of a camera calibration.
 #[derive(Debug, Clone, PartialEq)]
 pub struct CameraCalibParams {
@@ -87,7 +90,7 @@ pub fn calibrate_camera_dir(
     params: &CameraCalibParams,
 ) -> Result<CameraCalibReport, CameraCalibError> {
     params.check()?;
-    let images = read_folder(dir)?;
+    let images = read_folder(dir, LAYOUT)?;
     calibrate_camera(&images, params, dir)
 }
 
@@ -100,7 +103,11 @@ pub fn calibrate_camera(
     params.check()?;
     let target = &params.target;
     let Some((_, _, first)) = images.first() else {
-        return Err(super::folder::FolderError::NoImages { dir: dir.to_path_buf() }.into());
+        return Err(super::folder::FolderError::NoImages {
+            dir: dir.to_path_buf(),
+            layout: LAYOUT,
+        }
+        .into());
     };
     let size = Size::new(first.width() as i32, first.height() as i32);
     let (mut found, mut rejected) = (Vec::new(), Vec::new());

@@ -9,7 +9,7 @@ use std::path::PathBuf;
 pub enum CameraCalibError {
     /// The camera's image folder could not be read.
     #[error(transparent)]
-    Folder(#[from] FolderError),
+    Images(#[from] FolderError),
     /// The board was found in none of the images.
     #[error("{}: no {board} found in any of the {images} images", dir.display())]
     NoBoardFound {

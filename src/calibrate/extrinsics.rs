@@ -10,7 +10,7 @@ use super::extrinsics_mean::robust_mean;
 use super::extrinsics_pose::{
     camera_from_board, mount_from_isometry, orient_corners, robot_from_board,
 };
-use super::folder::{self as image_folder, FolderError};
+use super::folder as image_folder;
 use super::simulate::BoardPose;
 use dsloc_hal::{GrayImage, Intrinsics, Mount};
 use nalgebra::Isometry3;
@@ -31,6 +31,14 @@ impl ExtrinsicsCamera {
         match self {
             ExtrinsicsCamera::Left => "left",
             ExtrinsicsCamera::Laser => "off",
+        }
+    }
+
+    /// Where its images go, for messages.
+    pub fn layout(self) -> &'static str {
+        match self {
+            ExtrinsicsCamera::Left => "the left camera's images in DIR/left/, as PNG",
+            ExtrinsicsCamera::Laser => "the laser camera's laser-off images in DIR/off/, as PNG",
         }
     }
 }
@@ -140,25 +148,13 @@ pub fn read_camera_images(
     camera: ExtrinsicsCamera,
 ) -> Result<Vec<(String, PathBuf, GrayImage)>, ExtrinsicsError> {
     let folder = dir.join(camera.folder());
-    let own = |e: FolderError| match e {
-        FolderError::MissingDirectory { path } => {
-            ExtrinsicsError::MissingDirectory { path, folder: camera.folder() }
-        }
-        FolderError::List { path, source } => ExtrinsicsError::List { path, source },
-        FolderError::Unreadable { path, message } => ExtrinsicsError::Unreadable { path, message },
-        // Listing and loading one folder give none of these; kept total rather than panic.
-        FolderError::Unpaired { path, .. }
-        | FolderError::MixedSizes { path, .. }
-        | FolderError::NoImages { dir: path } => {
-            ExtrinsicsError::Unreadable { path, message: "unexpected folder error".into() }
-        }
-    };
-    let names = image_folder::list_images(&folder).map_err(own)?;
+    let layout = camera.layout();
+    let names = image_folder::list_images(&folder, layout)?;
     names
         .into_iter()
         .map(|name| {
             let path = folder.join(&name);
-            let image = image_folder::load(&path).map_err(own)?;
+            let image = image_folder::load(&path)?;
             Ok((name, path, image))
         })
         .collect()

@@ -5,31 +5,9 @@ use std::path::PathBuf;
 /// What went wrong, naming the file, directory, parameter or count.
 #[derive(Debug, thiserror::Error)]
 pub enum ExtrinsicsError {
-    /// The image directory (or the camera's folder in it) does not exist.
-    #[error("{}: no such directory (the camera's images go in DIR/{folder}/, as PNG)", path.display())]
-    MissingDirectory {
-        /// The directory looked for.
-        path: PathBuf,
-        /// The camera's folder the images should be in (`left` or `off`).
-        folder: &'static str,
-    },
-    /// A directory could not be listed.
-    #[error("{}: cannot list: {source}", path.display())]
-    List {
-        /// The directory.
-        path: PathBuf,
-        /// The I/O error.
-        #[source]
-        source: std::io::Error,
-    },
-    /// An image file could not be read or decoded.
-    #[error("{}: unreadable image: {message}", path.display())]
-    Unreadable {
-        /// The file.
-        path: PathBuf,
-        /// What the decoder said.
-        message: String,
-    },
+    /// The camera's image folder could not be read (missing, unreadable).
+    #[error(transparent)]
+    Images(#[from] super::folder::FolderError),
     /// An image's size is not the camera's (from its intrinsics).
     #[error("{}: {}×{} pixels, but the camera's intrinsics are for {}×{}", path.display(), size.0, size.1, expected.0, expected.1)]
     WrongSize {

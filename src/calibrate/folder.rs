@@ -1,20 +1,22 @@
 //! The image folders the calibration commands share: two folders of one directory holding
 //! images of the same names (`left/`, `right/` for the stereo pair; `off/`, `on/` for the laser
-//! camera), or one folder of a camera (extrinsics). Each command turns [`FolderError`] into its
-//! own error type, whose messages name its layout.
+//! camera), or one folder of a camera. Every command's error wraps [`FolderError`], whose
+//! messages say the layout the command expected.
 
 use dsloc_hal::GrayImage;
 use std::path::{Path, PathBuf};
 
-/// Why a folder could not be read (the stereo, laser and extrinsics commands map these into
-/// their own errors, whose messages name their layouts; `calibrate camera` shows them as is).
+/// Why a folder could not be read; `layout` is what the command expected, e.g. "left/ and
+/// right/ folders of PNG images".
 #[derive(Debug, thiserror::Error)]
 pub enum FolderError {
     /// The directory does not exist or is not a directory.
-    #[error("{}: no such directory (expected PNG images)", path.display())]
+    #[error("{}: no such directory (expected {layout})", path.display())]
     MissingDirectory {
         /// The directory looked for.
         path: PathBuf,
+        /// The layout expected.
+        layout: &'static str,
     },
     /// A directory could not be listed.
     #[error("{}: cannot list: {source}", path.display())]
@@ -34,12 +36,14 @@ pub enum FolderError {
         message: String,
     },
     /// An image of one folder has no image of the same name in the other.
-    #[error("{}: no matching image {}", path.display(), missing.display())]
+    #[error("{}: no matching image {} (expected {layout})", path.display(), missing.display())]
     Unpaired {
         /// The image without a partner.
         path: PathBuf,
         /// The partner looked for.
         missing: PathBuf,
+        /// The layout expected.
+        layout: &'static str,
     },
     /// The images do not all have one size.
     #[error(
@@ -57,10 +61,12 @@ pub enum FolderError {
         first_size: (u32, u32),
     },
     /// The folder holds no images.
-    #[error("{}: no images", dir.display())]
+    #[error("{}: no images (expected {layout})", dir.display())]
     NoImages {
         /// The folder.
         dir: PathBuf,
+        /// The layout expected.
+        layout: &'static str,
     },
 }
 
@@ -71,10 +77,14 @@ pub(super) struct NamedPair {
     pub images: [GrayImage; 2],
 }
 
-/// The images of one folder, `(name, path, image)` in name order, all of one size.
-pub fn read_folder(dir: &Path) -> Result<Vec<(String, PathBuf, GrayImage)>, FolderError> {
+/// The images of one folder, `(name, path, image)` in name order, all of one size; `layout`
+/// says what was expected, for errors.
+pub fn read_folder(
+    dir: &Path,
+    layout: &'static str,
+) -> Result<Vec<(String, PathBuf, GrayImage)>, FolderError> {
     let mut out: Vec<(String, PathBuf, GrayImage)> = Vec::new();
-    for name in list_images(dir)? {
+    for name in list_images(dir, layout)? {
         let path = dir.join(&name);
         let image = load(&path)?;
         if let Some((_, first, f)) = out.first() {
@@ -87,15 +97,15 @@ pub fn read_folder(dir: &Path) -> Result<Vec<(String, PathBuf, GrayImage)>, Fold
         out.push((name, path, image));
     }
     if out.is_empty() {
-        return Err(FolderError::NoImages { dir: dir.to_path_buf() });
+        return Err(FolderError::NoImages { dir: dir.to_path_buf(), layout });
     }
     Ok(out)
 }
 
 /// The image files of `dir`, by name.
-pub(super) fn list_images(dir: &Path) -> Result<Vec<String>, FolderError> {
+pub(super) fn list_images(dir: &Path, layout: &'static str) -> Result<Vec<String>, FolderError> {
     if !dir.is_dir() {
-        return Err(FolderError::MissingDirectory { path: dir.to_path_buf() });
+        return Err(FolderError::MissingDirectory { path: dir.to_path_buf(), layout });
     }
     let list = |source| FolderError::List { path: dir.to_path_buf(), source };
     let mut names = Vec::new();
@@ -120,19 +130,27 @@ pub(super) fn load(path: &Path) -> Result<GrayImage, FolderError> {
 
 /// Every name of `dir/folders[0]` with its partner in `dir/folders[1]`, in name order: each
 /// image must have its partner, and all must share one size.
-pub(super) fn read_pairs(dir: &Path, folders: [&str; 2]) -> Result<Vec<NamedPair>, FolderError> {
+pub(super) fn read_pairs(
+    dir: &Path,
+    folders: [&str; 2],
+    layout: &'static str,
+) -> Result<Vec<NamedPair>, FolderError> {
     if !dir.is_dir() {
-        return Err(FolderError::MissingDirectory { path: dir.to_path_buf() });
+        return Err(FolderError::MissingDirectory { path: dir.to_path_buf(), layout });
     }
     let (a_dir, b_dir) = (dir.join(folders[0]), dir.join(folders[1]));
-    let (a_names, b_names) = (list_images(&a_dir)?, list_images(&b_dir)?);
+    let (a_names, b_names) = (list_images(&a_dir, layout)?, list_images(&b_dir, layout)?);
     for (names, own, other) in [(&a_names, &a_dir, &b_dir), (&b_names, &b_dir, &a_dir)] {
         if let Some(n) = names.iter().find(|n| !other.join(n).is_file()) {
-            return Err(FolderError::Unpaired { path: own.join(n), missing: other.join(n) });
+            return Err(FolderError::Unpaired {
+                path: own.join(n),
+                missing: other.join(n),
+                layout,
+            });
         }
     }
     if a_names.is_empty() {
-        return Err(FolderError::NoImages { dir: dir.to_path_buf() });
+        return Err(FolderError::NoImages { dir: dir.to_path_buf(), layout });
     }
     let mut pairs: Vec<NamedPair> = Vec::with_capacity(a_names.len());
     for name in a_names {

@@ -134,7 +134,8 @@ pub fn calibrate_laser(
 ) -> Result<LaserCalibReport, LaserCalibError> {
     params.check()?;
     let Some(first) = views.first() else {
-        return Err(LaserCalibError::NoImages { dir: dir.to_path_buf() });
+        let layout = super::laser_layout::LAYOUT;
+        return Err(super::folder::FolderError::NoImages { dir: dir.to_path_buf(), layout }.into());
     };
     let k = &params.intrinsics;
     let size = (first.off.width(), first.off.height());

@@ -5,53 +5,9 @@ use std::path::PathBuf;
 /// What went wrong, naming the file, directory, count or reason.
 #[derive(Debug, thiserror::Error)]
 pub enum LaserCalibError {
-    /// The image directory (or its `off/` or `on/` folder) does not exist or is not a
-    /// directory.
-    #[error("{}: no such directory (expected off/ and on/ folders of PNG images)", path.display())]
-    MissingDirectory {
-        /// The directory looked for.
-        path: PathBuf,
-    },
-    /// A directory could not be listed.
-    #[error("{}: cannot list: {source}", path.display())]
-    List {
-        /// The directory.
-        path: PathBuf,
-        /// The I/O error.
-        #[source]
-        source: std::io::Error,
-    },
-    /// An image file could not be read or decoded.
-    #[error("{}: unreadable image: {message}", path.display())]
-    Unreadable {
-        /// The file.
-        path: PathBuf,
-        /// What the decoder said.
-        message: String,
-    },
-    /// A laser-off image has no laser-on image of the same name, or the other way round.
-    #[error("{}: no matching image {} (each view needs a laser-off and a laser-on image)", path.display(), missing.display())]
-    Unpaired {
-        /// The image that has no partner.
-        path: PathBuf,
-        /// The partner looked for.
-        missing: PathBuf,
-    },
-    /// The images do not all have the same size.
-    #[error(
-        "{}: {}×{} pixels, but {} is {}×{}: all images must have one size",
-        path.display(), size.0, size.1, first.display(), first_size.0, first_size.1
-    )]
-    MixedSizes {
-        /// The image of a different size.
-        path: PathBuf,
-        /// Its size, pixels.
-        size: (u32, u32),
-        /// The first image, whose size the others must have.
-        first: PathBuf,
-        /// The first image's size, pixels.
-        first_size: (u32, u32),
-    },
+    /// The image folders could not be read (missing, unreadable, unpaired, mixed sizes).
+    #[error(transparent)]
+    Images(#[from] super::folder::FolderError),
     /// The images are not the size the laser camera's intrinsics were calibrated for.
     #[error(
         "{}: {}×{} pixels, but the laser camera's intrinsics are for {}×{}",
@@ -64,12 +20,6 @@ pub enum LaserCalibError {
         size: (u32, u32),
         /// The size in `[calibration.laser.intrinsics]`.
         calibrated: (u32, u32),
-    },
-    /// The directory holds no view.
-    #[error("{}: no views (off/NAME.png with on/NAME.png)", dir.display())]
-    NoImages {
-        /// The image directory.
-        dir: PathBuf,
     },
     /// The board was found in none of the laser-off images.
     #[error("{}: no {cols}×{rows} chessboard found in any of the {images} laser-off images", dir.display())]
@@ -141,20 +91,4 @@ pub enum LaserCalibError {
 /// A mapper from an OpenCV error to [`LaserCalibError::OpenCv`] for `operation`.
 pub(crate) fn cv(operation: &'static str) -> impl Fn(opencv::Error) -> LaserCalibError {
     move |e| LaserCalibError::OpenCv { operation, message: e.message }
-}
-
-impl From<super::folder::FolderError> for LaserCalibError {
-    fn from(e: super::folder::FolderError) -> Self {
-        use super::folder::FolderError as F;
-        match e {
-            F::MissingDirectory { path } => LaserCalibError::MissingDirectory { path },
-            F::List { path, source } => LaserCalibError::List { path, source },
-            F::Unreadable { path, message } => LaserCalibError::Unreadable { path, message },
-            F::Unpaired { path, missing } => LaserCalibError::Unpaired { path, missing },
-            F::MixedSizes { path, size, first, first_size } => {
-                LaserCalibError::MixedSizes { path, size, first, first_size }
-            }
-            F::NoImages { dir } => LaserCalibError::NoImages { dir },
-        }
-    }
 }

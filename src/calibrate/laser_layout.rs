@@ -9,6 +9,9 @@ use std::path::{Path, PathBuf};
 
 /// The laser-off and laser-on folders.
 const FOLDERS: [&str; 2] = ["off", "on"];
+/// The layout, for messages.
+pub(super) const LAYOUT: &str =
+    "off/ and on/ folders of PNG images: a laser-off and a laser-on image per view";
 
 /// One view read from the directory: the board seen with the laser off and on.
 #[derive(Debug, Clone)]
@@ -28,7 +31,7 @@ pub struct LaserView {
 /// Read every view of `dir`, checking that each image has its partner and that all images
 /// share one size.
 pub fn read_laser_views(dir: &Path) -> Result<Vec<LaserView>, LaserCalibError> {
-    let pairs = folder::read_pairs(dir, FOLDERS)?;
+    let pairs = folder::read_pairs(dir, FOLDERS, LAYOUT)?;
     Ok(pairs
         .into_iter()
         .map(|p| {

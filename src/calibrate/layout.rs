@@ -8,6 +8,8 @@ use std::path::{Path, PathBuf};
 
 /// The two cameras' folders.
 const FOLDERS: [&str; 2] = ["left", "right"];
+/// The layout, for messages.
+pub(super) const LAYOUT: &str = "left/ and right/ folders of PNG images, a pair per name";
 
 /// One stereo view pair read from the directory.
 #[derive(Debug, Clone)]
@@ -27,7 +29,7 @@ pub struct ImagePair {
 /// Read every pair of `dir`, checking that each image has its partner and that all images
 /// share one size.
 pub fn read_pairs(dir: &Path) -> Result<Vec<ImagePair>, StereoCalibError> {
-    let pairs = folder::read_pairs(dir, FOLDERS)?;
+    let pairs = folder::read_pairs(dir, FOLDERS, LAYOUT)?;
     Ok(pairs
         .into_iter()
         .map(|p| {

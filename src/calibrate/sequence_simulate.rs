@@ -90,17 +90,11 @@ pub fn default_sequence_board(camera: ExtrinsicsCamera) -> BoardSpec {
     };
     BoardSpec {
         name: "sequence board".into(),
-        cols: 9,
-        rows: 6,
-        square_mm,
-        margin_mm: None,
         center_mm,
         yaw_deg,
         pitch_deg,
         roll_deg: 2.0,
-        black: 30.0,
-        white: 220.0,
-        marker_mm: None,
+        ..BoardSpec::chessboard(9, 6, square_mm)
     }
 }
 

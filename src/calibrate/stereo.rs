@@ -143,7 +143,8 @@ pub fn calibrate_stereo(
 ) -> Result<StereoCalibReport, StereoCalibError> {
     params.check()?;
     let Some(first) = pairs.first() else {
-        return Err(StereoCalibError::NoImages { dir: dir.to_path_buf() });
+        let layout = super::layout::LAYOUT;
+        return Err(super::folder::FolderError::NoImages { dir: dir.to_path_buf(), layout }.into());
     };
     let size = Size::new(first.left.width() as i32, first.left.height() as i32);
     let target = params.target();

@@ -223,18 +223,8 @@ fn sim_views(args: &SimViewsArgs) -> anyhow::Result<()> {
     let config = Config::load(&args.config)?;
     let (cols, rows) = parse_board(&args.board)?;
     let board = BoardSpec {
-        name: "calibration board".into(),
-        cols,
-        rows,
-        square_mm: args.square.unwrap_or(50.0),
-        margin_mm: None,
-        center_mm: [0.0; 3],
-        yaw_deg: 0.0,
-        pitch_deg: 0.0,
-        roll_deg: 0.0,
-        black: 30.0,
-        white: 220.0,
         marker_mm: args.charuco,
+        ..BoardSpec::chessboard(cols, rows, args.square.unwrap_or(50.0))
     };
     if let Some((key, reason)) = board.problem("board") {
         bail!("--board/--square/--charuco: {key}: {reason}");

@@ -64,6 +64,25 @@ fn default_white() -> f64 {
 }
 
 impl BoardSpec {
+    /// A `cols × rows` chessboard of `square_mm` squares, upright at the map origin (a
+    /// caller places it), with the default margin and gray levels.
+    pub fn chessboard(cols: u32, rows: u32, square_mm: f64) -> BoardSpec {
+        BoardSpec {
+            name: "board".into(),
+            cols,
+            rows,
+            square_mm,
+            margin_mm: None,
+            center_mm: [0.0; 3],
+            yaw_deg: 0.0,
+            pitch_deg: 0.0,
+            roll_deg: 0.0,
+            black: default_black(),
+            white: default_white(),
+            marker_mm: None,
+        }
+    }
+
     /// The first problem with this board as `(key, reason)`, the key under `key`.
     pub fn problem(&self, key: &str) -> Option<(String, String)> {
         let err = |k: &str, r: String| Some((format!("{key}.{k}"), r));

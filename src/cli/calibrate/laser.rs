@@ -82,20 +82,7 @@ fn print_report(r: &LaserCalibReport) {
 pub(super) fn sim_views(out: &Path, config: &Path, board: &str, square: f64) -> anyhow::Result<()> {
     let config = Config::load(config)?;
     let (cols, rows) = parse_board(board)?;
-    let board = BoardSpec {
-        name: "calibration board".into(),
-        cols,
-        rows,
-        square_mm: square,
-        margin_mm: None,
-        center_mm: [0.0; 3],
-        yaw_deg: 0.0,
-        pitch_deg: 0.0,
-        roll_deg: 0.0,
-        black: 30.0,
-        white: 220.0,
-        marker_mm: None,
-    };
+    let board = BoardSpec::chessboard(cols, rows, square);
     let params = calibration_exposure(&config.sim.laser);
     let poses = default_laser_board_poses();
     let views = render_laser_board_views(&config.calibration.laser, &board, &poses, &params)
