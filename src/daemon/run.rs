@@ -1,103 +1,28 @@
 //! The loop: capture → localize → publish → plan → move, one step at a time, with a fault
 //! state beside it. The robot moves only after a trusted localization; on any error it stands.
 
-use super::capture::{Camera, CaptureStartError, CaptureThread};
-use super::localizer::{Frames, Localized, Localizer};
+use super::capture::{Camera, CaptureThread};
+use super::localizer::{Frames, Localizer};
 use super::mission::{Goal, Mission, Next};
-use super::report::{pose_stamped, step_json, step_report};
 use super::supervisor::{Health, Keepers, Limits};
 use crate::config::Config;
-use crate::devices::{self, Devices, OpenError, Wheel};
+use crate::devices::{self, Devices, Wheel};
 use crate::ipc::{
-    DaemonState, GoalRequest, Ipc, IpcError, PoseStamped, StatusReport, StepReport, TopicPublisher,
+    DaemonState, GoalRequest, Ipc, PoseStamped, StatusReport, StepReport, TopicPublisher,
     TopicSubscriber, IPC_VERSION,
 };
-use crate::notify::Notifier;
 use crate::planner::check_move;
-use crate::record::{RecordError, Recorder};
-use crate::vision::CalibrationError;
-use dsloc_hal::{clock, ErrorKind, Move, Odometry, Pose2, WheelController, WheelError, WheelState};
-use std::path::PathBuf;
-use std::sync::atomic::{AtomicBool, Ordering};
+use crate::record::Recorder;
+use dsloc_hal::{clock, ErrorKind, Move, Odometry, WheelController};
+use std::sync::atomic::Ordering;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-/// How `dsloc run` was started.
-#[derive(Debug, Clone)]
-pub struct RunOptions {
-    /// Record every frame, odometry, estimate and pose into this MCAP file.
-    pub record: Option<PathBuf>,
-    /// Stop after this many localization steps (tests, benchmarks).
-    pub max_steps: Option<u64>,
-    /// Set (by SIGTERM / SIGINT) to stop: the base is stopped, the recording closed.
-    pub shutdown: Arc<AtomicBool>,
-    /// systemd's notification socket (or nothing).
-    pub notifier: Arc<Notifier>,
-}
+mod api;
+mod motion;
+mod publish;
 
-/// One localization step, as observers see it.
-#[derive(Debug)]
-pub struct StepEvent<'a> {
-    pub report: &'a StepReport,
-    pub localized: &'a Localized,
-    /// The pose published (localized, or dead reckoning when not).
-    pub pose: Pose2,
-    /// The move before the step and its odometry.
-    pub moved: Option<(Move, Odometry)>,
-}
-
-/// Watches the loop (the command line prints it; tests check it).
-pub trait Observer {
-    fn step(&mut self, _event: &StepEvent<'_>) {}
-    fn status(&mut self, _status: &StatusReport) {}
-}
-
-/// An observer that watches nothing.
-#[derive(Debug, Default)]
-pub struct NoObserver;
-impl Observer for NoObserver {}
-
-/// How the loop ended without an error.
-#[derive(Debug)]
-pub struct Outcome {
-    /// The localizer: final pose, trajectory and maps.
-    pub localizer: Localizer,
-    pub steps: u64,
-    pub poses: u64,
-    pub faults: u64,
-    /// True when a signal (or `shutdown`) ended it, false when the goals ran out.
-    pub interrupted: bool,
-}
-
-/// Why the daemon could not start or had to give up.
-#[derive(Debug, thiserror::Error)]
-pub enum DaemonError {
-    /// The shared-memory services could not be opened.
-    #[error(transparent)]
-    Ipc(#[from] IpcError),
-    /// A device could not be opened.
-    #[error(transparent)]
-    Open(#[from] OpenError),
-    /// The stereo calibration cannot be used.
-    #[error("calibration.stereo: {0}")]
-    Calibration(#[from] CalibrationError),
-    /// A capture thread could not start.
-    #[error(transparent)]
-    Capture(#[from] CaptureStartError),
-    /// The recording could not be written.
-    #[error(transparent)]
-    Record(#[from] RecordError),
-    /// The wheel controller could not be set up.
-    #[error(transparent)]
-    Wheel(#[from] WheelError),
-    /// A keeper thread could not be spawned.
-    #[error("starting the heartbeat and watchdog threads: {0}")]
-    Thread(std::io::Error),
-    /// Localization failed `attempts` times in a row at one place and nobody can give a new
-    /// goal (`daemon.exit_when_done`): the robot stands.
-    #[error("localization failed {attempts} times in a row; the robot stands. Last: {last}")]
-    LocalizationLost { attempts: u32, last: String },
-}
+pub use api::{DaemonError, NoObserver, Observer, Outcome, RunOptions, StepEvent};
 
 /// Open the devices of `config` and run the loop until the goals run out (with
 /// `daemon.exit_when_done`), `max_steps`, or a shutdown request.
@@ -434,171 +359,6 @@ impl<'a> Daemon<'a> {
         }
     }
 
-    #[allow(clippy::too_many_arguments)]
-    fn publish(
-        &mut self,
-        frames: &Frames,
-        localized: &Localized,
-        moved: Option<&(Move, Odometry)>,
-        t0: Instant,
-        capture_time: Duration,
-        attempt: u32,
-        observer: &mut dyn Observer,
-    ) -> Result<(), DaemonError> {
-        let stamp = frames
-            .laser
-            .as_ref()
-            .map(|f| f.meta.stamp)
-            .or_else(|_| frames.stereo.as_ref().map(|f| f.meta.stamp))
-            .unwrap_or_else(|_| clock::now());
-        let accepted = localized.accepted.is_ok();
-        let (pose, covariance) = if accepted {
-            self.localizer.pose()
-        } else {
-            (self.localizer.dead_reckoning(), self.localizer.pose().1)
-        };
-        let mut report = step_report(self.step, stamp.0, moved, localized);
-        report.capture_ms = capture_time.as_secs_f64() * 1e3;
-        if let Err(e) =
-            self.pose_out.publish(pose_stamped(self.poses, stamp.0, &pose, &covariance, accepted))
-        {
-            tracing::warn!("{e}");
-        }
-        self.poses += 1;
-        report.capture_to_publish_ms = t0.elapsed().as_secs_f64() * 1e3;
-        if let Err(e) = self.step_out.publish(report) {
-            tracing::warn!("{e}");
-        }
-        observer.step(&StepEvent { report: &report, localized, pose, moved: moved.copied() });
-        if let Some(rec) = &mut self.recorder {
-            if let Ok(f) = &frames.laser {
-                rec.laser(f)?;
-            }
-            if let Ok(f) = &frames.stereo {
-                rec.stereo(f)?;
-            }
-            if let Some(sim) = &self.sim {
-                rec.truth(stamp, &sim.truth.get())?;
-            }
-            let refusal = localized.accepted.as_ref().err().map(|r| r.to_string());
-            let mut value = step_json(&report, attempt, refusal);
-            value["laser_frame_error"] = frames.laser.as_ref().err().cloned().into();
-            value["stereo_frame_error"] = frames.stereo.as_ref().err().cloned().into();
-            rec.json(super::replay::STEP_TOPIC, stamp, &value)?;
-            if let Some(p) = &localized.profile {
-                let points: Vec<(f64, f64)> = p.points.iter().map(|q| (q.z_mm, q.y_mm)).collect();
-                rec.laser_points(stamp, &points)?;
-            }
-            rec.pose(stamp, &pose, if accepted { 0 } else { PoseStamped::NOT_LOCALIZED })?;
-            rec.flush()?;
-        }
-        Ok(())
-    }
-
-    /// Execute `mv`; its odometry, or `None` when it failed before the base moved. After a
-    /// failure the base is stopped, the controller reconnected if it went away, and the
-    /// odometry read from the controller's running total.
-    fn execute(
-        &mut self,
-        mv: Move,
-        observer: &mut dyn Observer,
-    ) -> Result<Option<(Move, Odometry)>, DaemonError> {
-        // A faulty controller gets no command: stand until it is well, then re-localize.
-        if matches!(self.wheel.status(), Ok(s) if s.state == WheelState::Fault) {
-            self.await_no_fault(observer);
-            return Ok(None);
-        }
-        let before = self.wheel.with(|w| w.cumulative_odometry()).and_then(|r| r);
-        self.enter(DaemonState::Move, &format!("{mv:?}"), observer);
-        let timeout = Duration::from_secs_f64(self.config.daemon.move_timeout_s);
-        let result = self.wheel.execute(mv, timeout);
-        let odo = match result {
-            Ok(odo) => odo,
-            Err(e) => {
-                self.faults += 1;
-                if e.kind() == ErrorKind::Interrupted {
-                    return Ok(None);
-                }
-                tracing::error!("move {mv:?} failed: {e}; stopping the base");
-                self.enter(DaemonState::Fault, &e.to_string(), observer);
-                self.recover_wheel(&e, observer);
-                let after = self.wheel.with(|w| w.cumulative_odometry()).and_then(|r| r);
-                match (before, after) {
-                    (Ok(b), Ok(a)) => between(&b, &a),
-                    _ => {
-                        tracing::warn!(
-                            "the move's odometry is unknown; assuming the base did not move"
-                        );
-                        Odometry { stamp: clock::now(), ..Odometry::default() }
-                    }
-                }
-            }
-        };
-        if let Some(rec) = &mut self.recorder {
-            rec.odometry(self.step, &mv, &odo)?;
-        }
-        Ok(Some((mv, odo)))
-    }
-
-    /// Stop the base; reconnect with backoff while the controller is away (no motion
-    /// meanwhile), until it answers or the daemon is asked to stop.
-    fn recover_wheel(&mut self, error: &WheelError, observer: &mut dyn Observer) {
-        let mut backoff = Duration::from_millis(self.config.daemon.reconnect_initial_ms);
-        let max = Duration::from_millis(self.config.daemon.reconnect_max_ms);
-        let mut gone = error.kind() == ErrorKind::Disconnected;
-        loop {
-            if !gone {
-                match self.wheel.stop() {
-                    Ok(()) => return self.await_no_fault(observer),
-                    Err(e) if e.kind() == ErrorKind::Disconnected => {}
-                    Err(e) => {
-                        tracing::warn!("stopping the base: {e}");
-                        return;
-                    }
-                }
-            }
-            if self.stopping() {
-                return;
-            }
-            let reconnected = self.wheel.with(|w| w.reconnect()).and_then(|r| r);
-            match reconnected.and_then(|()| self.wheel.status()) {
-                Ok(status) => {
-                    tracing::info!("wheel controller back ({:?}); stopping the base", status.state);
-                    gone = false;
-                }
-                Err(e) => {
-                    self.faults += 1;
-                    let detail =
-                        format!("wheel controller away, retry in {} ms: {e}", backoff.as_millis());
-                    tracing::warn!("{detail}");
-                    self.enter(DaemonState::Fault, &detail, observer);
-                    self.pause(backoff);
-                    backoff = (backoff * 2).min(max);
-                }
-            }
-        }
-    }
-
-    /// While the controller reports a fault (motor, bumper, power), stand in the fault state
-    /// and ask again with backoff: no move is commanded to a faulty device.
-    fn await_no_fault(&mut self, observer: &mut dyn Observer) {
-        let mut backoff = Duration::from_millis(self.config.daemon.reconnect_initial_ms);
-        let max = Duration::from_millis(self.config.daemon.reconnect_max_ms);
-        while !self.stopping() {
-            match self.wheel.status() {
-                Ok(s) if s.state == WheelState::Fault => {
-                    self.faults += 1;
-                    let detail = format!("wheel controller fault: {}", s.detail);
-                    tracing::warn!("{detail}; asking again in {} ms", backoff.as_millis());
-                    self.enter(DaemonState::Fault, &detail, observer);
-                    self.pause(backoff);
-                    backoff = (backoff * 2).min(max);
-                }
-                _ => return,
-            }
-        }
-    }
-
     /// Stand until a goal arrives (true) or a shutdown request (false).
     fn wait_for_goal(&mut self, _observer: &mut dyn Observer) -> bool {
         while !self.stopping() {
@@ -644,11 +404,4 @@ impl<'a> Daemon<'a> {
         };
         self.enter(DaemonState::Stopped, &detail, observer);
     }
-}
-
-/// The move from cumulative odometry `a` to `b`, in the frame of `a`.
-fn between(a: &Odometry, b: &Odometry) -> Odometry {
-    let pa = Pose2::new(a.dz_mm, a.dy_mm, a.dtheta_rad);
-    let d = pa.between(&Pose2::new(b.dz_mm, b.dy_mm, b.dtheta_rad));
-    Odometry { dz_mm: d.z_mm, dy_mm: d.y_mm, dtheta_rad: d.theta_rad, stamp: b.stamp }
 }
