@@ -3,7 +3,11 @@
 //!
 //! `cargo bench --bench daemon_soak` (1,000 steps, ~8 min on 2 cores);
 //! `DSLOC_SOAK_STEPS=100 cargo bench --bench daemon_soak` for a short run;
-//! `DSLOC_SOAK_TRACE=1` prints the memory at every state transition.
+//! `DSLOC_SOAK_TRACE=1` prints the memory at every state transition;
+//! `DSLOC_SOAK_CONFIG=FILE` soaks another configuration (default config/sim.toml; relative
+//! paths in it resolve against its own folder);
+//! `DSLOC_SOAK_SEED=N` adds N to the simulator's noise seeds (`sim.laser.seed`,
+//! `sim.stereo.seed`, `sim.base.seed`; default 0: the configuration's seeds).
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use dsloc::config::Config;
@@ -50,6 +54,8 @@ struct Soak {
     localize_ms: Vec<f64>,
     rss: Vec<(u64, f64)>,
     not_localized: u64,
+    /// Not-localized steps by reason (the refusal's variant, the fusion error's for no pose).
+    refusals: std::collections::BTreeMap<String, u64>,
     started: Instant,
 }
 
@@ -82,8 +88,14 @@ impl Observer for Soak {
             self.capture_ms.push(r.capture_ms);
             self.localize_ms.push(r.localize_ms);
         }
-        if ev.localized.accepted.is_err() {
+        if let Err(e) = &ev.localized.accepted {
             self.not_localized += 1;
+            // The variant's name: `NoLocalization(NoEvidence)`, `TooUncertain`, ...
+            let reason: String =
+                format!("{e:?}").split(['{', ' ', ',']).next().unwrap_or_default().to_string();
+            let open = reason.matches('(').count().saturating_sub(reason.matches(')').count());
+            let reason = reason + &")".repeat(open);
+            *self.refusals.entry(reason).or_default() += 1;
         }
         if r.step.is_multiple_of(50) {
             let rss = rss_mib();
@@ -115,8 +127,22 @@ fn main() {
     if std::env::var_os("DSLOC_SOAK_DEFAULT_HEAP").is_none() {
         dsloc::heap::keep_freed_memory();
     }
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("config/sim.toml");
+    let path = std::env::var_os("DSLOC_SOAK_CONFIG").map_or_else(
+        || Path::new(env!("CARGO_MANIFEST_DIR")).join("config/sim.toml"),
+        std::path::PathBuf::from,
+    );
     let mut config = Config::load(&path).unwrap();
+    let seed: u64 = std::env::var("DSLOC_SOAK_SEED").ok().and_then(|s| s.parse().ok()).unwrap_or(0);
+    config.sim.laser.seed = config.sim.laser.seed.wrapping_add(seed);
+    config.sim.stereo.seed = config.sim.stereo.seed.wrapping_add(seed);
+    config.sim.base.seed = config.sim.base.seed.wrapping_add(seed);
+    eprintln!(
+        "daemon soak: config {}, seeds laser {} stereo {} base {}",
+        path.display(),
+        config.sim.laser.seed,
+        config.sim.stereo.seed,
+        config.sim.base.seed
+    );
     config.daemon.ipc_prefix = format!("dsloc_soak_{}_", std::process::id());
     config.daemon.route.repeat = true;
     config.daemon.exit_when_done = false;
@@ -138,6 +164,7 @@ fn main() {
         localize_ms: Vec::new(),
         rss: Vec::new(),
         not_localized: 0,
+        refusals: Default::default(),
         started: Instant::now(),
     };
     let outcome = daemon::run(&config, &options, &mut soak).unwrap();
@@ -149,6 +176,7 @@ fn main() {
         soak.not_localized,
         soak.resent
     );
+    println!("not localized by reason: {:?}", soak.refusals);
     println!(
         "capture-to-publish ms: median {:.1}, p90 {:.1}, p99 {:.1}, max {:.1} (capture median {:.1}, localize median {:.1})",
         quantile(c, 0.5),

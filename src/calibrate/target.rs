@@ -145,7 +145,8 @@ impl Detection {
 /// Whether corner ids `ids` are enough for `target` and spread over two rows and two columns.
 pub fn usable_ids(ids: &[u32], target: &Target) -> bool {
     let cols = target.cols.max(1);
-    let spread = |f: &dyn Fn(u32) -> u32| ids.iter().any(|&id| f(id) != f(ids[0]));
+    let Some(&first) = ids.first() else { return false };
+    let spread = |f: &dyn Fn(u32) -> u32| ids.iter().any(|&id| f(id) != f(first));
     ids.len() >= target.min_corners() && spread(&|id| id % cols) && spread(&|id| id / cols)
 }
 
@@ -187,6 +188,7 @@ mod tests {
         assert!(!usable_ids(&[0, 9, 18, 27, 36, 45], &t), "one column");
         assert!(!usable_ids(&[0, 1, 9, 10, 11], &t), "five corners");
         assert!(usable_ids(&[0, 1, 2, 9, 10, 11], &t));
+        assert!(!usable_ids(&[], &Target { cols: 0, rows: 0, ..t }), "no corners, no board");
     }
 
     #[test]
