@@ -185,4 +185,8 @@ fn bad_charuco_boards_are_refused_naming_the_key() {
     assert!(key(with(30.0, "4x4_50", 15)).starts_with("dictionary: DICT_4X4_50 has 50"));
     let e = calibrate_stereo_dir(&dir, &StereoCalibParams { min_views: 3, ..params() });
     assert!(matches!(e, Err(StereoCalibError::TooFewViews { usable: 2, .. })), "{e:?}");
+    // Without --charuco the board passes for a chessboard with pulled corners: refused.
+    let e = calibrate_stereo_dir(&dir, &StereoCalibParams::new(COLS, ROWS, SQUARE_MM));
+    let Err(StereoCalibError::InvalidParams { key, .. }) = &e else { panic!("{e:?}") };
+    assert_eq!(key, "--charuco");
 }

@@ -11,6 +11,7 @@ use dsloc::calibrate::{
     render_laser_board_views, write_laser_views, write_pairs, ExtrinsicsCamera, ExtrinsicsError,
     ExtrinsicsParams, ExtrinsicsReport,
 };
+use dsloc::calibrate::{Dictionary, Pattern};
 use dsloc::config::Config;
 use dsloc_hal::sim::board::BoardSpec;
 use dsloc_hal::sim::laser::LaserSimParams;
@@ -246,4 +247,27 @@ fn turned_boards_give_the_same_mount() {
         let (mm, deg) = mount_error(&report.mount, &calib.left_mount);
         assert!(mm < POSITION_MM_TOL && deg < ANGLE_DEG_TOL, "roll {roll}: {mm} mm, {deg}°");
     }
+}
+
+/// A ChArUco board at the same pose (a square board would do: the ids fix the orientation).
+/// Measured: as the chessboard, within a millimetre and a tenth of a degree.
+#[test]
+fn the_left_cameras_mount_is_recovered_from_a_charuco_board() {
+    let calib = dsloc_hal::sim::default_rig().stereo;
+    let charuco = BoardSpec { marker_mm: Some(37.5), ..board(50.0) };
+    let views =
+        render_board_views(&calib, &charuco, &[LEFT_POSE; VIEWS], &StereoSimParams::default())
+            .unwrap();
+    let dir = temp_dir("charuco");
+    write_pairs(&dir, &views).unwrap();
+    let camera = ExtrinsicsCamera::Left;
+    let pattern = Pattern::Charuco { marker_mm: 37.5, dictionary: Dictionary::DICT_4X4_50 };
+    let charuco_params = ExtrinsicsParams { pattern, ..params(camera) };
+    let report = calibrate_extrinsics_dir(&dir, camera, &charuco_params).unwrap();
+    check(&report, &calib.left_mount, "left, ChArUco");
+    // Taken for a chessboard it is found, its corners pulled by the markers (0.88 px RMS, the
+    // mount 7 mm and 0.45° off, within the 1 px limit): refused instead, naming the option.
+    let e = calibrate_extrinsics_dir(&dir, camera, &params(camera)).unwrap_err();
+    let ExtrinsicsError::InvalidParams { key, reason } = &e else { panic!("{e}") };
+    assert!(key == "--charuco" && reason.contains("ChArUco"), "{e}");
 }

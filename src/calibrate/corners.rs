@@ -40,7 +40,67 @@ pub fn find_corners(
         criteria,
     )
     .map_err(cv("cornerSubPix"))?;
+    // A ChArUco board passes for a chessboard, with corners pulled by the markers (0.9 px RMS
+    // on the simulator's): a wrong calibration unless refused.
+    if white_squares_hold_markers(image, &corners.to_vec(), cols as usize) {
+        return Err(StereoCalibError::InvalidParams {
+            key: "--charuco".into(),
+            reason: format!(
+                "the {cols}x{rows} board's white squares hold markers: a ChArUco board; pass \
+                 --charuco MARKER_MM (and --dictionary)"
+            ),
+        });
+    }
     Ok(Some(corners))
+}
+
+/// Whether the lighter squares of the board are not uniformly light at their centres, as a
+/// ChArUco board's are not: their centres' interquartile range is over 0.3 of the difference
+/// between the two colours' medians.
+fn white_squares_hold_markers(image: &GrayImage, corners: &[Point2f], cols: usize) -> bool {
+    let (w, h) = (image.width() as usize, image.height() as usize);
+    let data = image.as_slice();
+    let sample = |x: f32, y: f32| -> Option<f64> {
+        let (cx, cy) = (x.round() as isize, y.round() as isize);
+        if cx < 1 || cy < 1 || cx as usize + 1 >= w || cy as usize + 1 >= h {
+            return None;
+        }
+        let px = |dx: isize, dy: isize| data.get((cy + dy) as usize * w + (cx + dx) as usize);
+        let sum: f64 = (-1..=1)
+            .flat_map(|dy| (-1..=1).map(move |dx| (dx, dy)))
+            .filter_map(|(dx, dy)| px(dx, dy))
+            .map(|&v| f64::from(v))
+            .sum();
+        Some(sum / 9.0)
+    };
+    let rows = corners.len() / cols.max(1);
+    let mut classes: [Vec<f64>; 2] = [Vec::new(), Vec::new()];
+    for j in 0..rows.saturating_sub(1) {
+        for i in 0..cols.saturating_sub(1) {
+            let at = |i: usize, j: usize| corners.get(j * cols + i).copied();
+            let (Some(a), Some(b), Some(c), Some(d)) =
+                (at(i, j), at(i + 1, j), at(i, j + 1), at(i + 1, j + 1))
+            else {
+                continue;
+            };
+            let (x, y) = ((a.x + b.x + c.x + d.x) / 4.0, (a.y + b.y + c.y + d.y) / 4.0);
+            if let Some(v) = sample(x, y) {
+                classes[(i + j) % 2].push(v);
+            }
+        }
+    }
+    let median = |v: &[f64]| super::stereo::median(v);
+    let (m0, m1) = (median(&classes[0]), median(&classes[1]));
+    let (light, separation) =
+        if m0 > m1 { (&mut classes[0], m0 - m1) } else { (&mut classes[1], m1 - m0) };
+    if light.len() < 4 {
+        return false;
+    }
+    light.sort_by(f64::total_cmp);
+    let quartile = |q: usize| light[(light.len() - 1) * q / 4];
+    // A chessboard's light squares differ by lighting only; a ChArUco board's centres are
+    // marker bits, light or dark (measured: interquartile range 0.6 of the separation).
+    quartile(3) - quartile(1) > 0.3 * separation
 }
 
 /// The smallest distance between neighbouring corners along a row, pixels.

@@ -4,14 +4,14 @@
 //! over the images (board and robot unmoved: they differ by noise only), the median position
 //! and the mean rotation of the images near the medoid.
 
-use super::corners::find_corners;
 use super::extrinsics_error::ExtrinsicsError;
 use super::extrinsics_mean::robust_mean;
 use super::extrinsics_pose::{
-    camera_from_board, mount_from_isometry, orient_corners, robot_from_board,
+    board_in_image, camera_from_points, mount_from_isometry, robot_from_board,
 };
 use super::folder as image_folder;
 use super::simulate::BoardPose;
+use super::target::{Pattern, Target};
 use dsloc_hal::{GrayImage, Intrinsics, Mount};
 use nalgebra::Isometry3;
 use std::path::{Path, PathBuf};
@@ -52,6 +52,8 @@ pub struct ExtrinsicsParams {
     pub rows: u32,
     /// Side of a square, mm.
     pub square_mm: f64,
+    /// Chessboard or ChArUco.
+    pub pattern: Pattern,
     /// Where the board is in the robot frame (centre of the inner-corner grid).
     pub board_pose: BoardPose,
     /// The camera's intrinsics (from its calibration).
@@ -75,10 +77,21 @@ impl ExtrinsicsParams {
             cols,
             rows,
             square_mm,
+            pattern: Pattern::Chessboard,
             board_pose,
             intrinsics,
             min_views: 3,
             max_rms_px: 1.0,
+        }
+    }
+
+    /// The board.
+    pub fn target(&self) -> Target {
+        Target {
+            cols: self.cols,
+            rows: self.rows,
+            square_mm: self.square_mm,
+            pattern: self.pattern,
         }
     }
 
@@ -90,7 +103,11 @@ impl ExtrinsicsParams {
         if !((2..=100).contains(&self.cols) && (2..=100).contains(&self.rows)) {
             return bad("--board", format!("{board}: 2..=100 inner corners each way"));
         }
-        if (self.cols + self.rows).is_multiple_of(2) {
+        if let Some((key, reason)) = self.target().charuco_problem() {
+            return bad(&format!("--{key}"), reason);
+        }
+        // A ChArUco board's ids fix its orientation; a chessboard's only an odd/even count.
+        if self.pattern == Pattern::Chessboard && (self.cols + self.rows).is_multiple_of(2) {
             return bad("--board", format!("{board}: a half turn maps this pattern onto itself, so its orientation is ambiguous; use one odd and one even count (e.g. 9x6)"));
         }
         if !(self.square_mm.is_finite() && self.square_mm > 0.0) {
@@ -189,26 +206,15 @@ pub fn calibrate_extrinsics(
                 expected: (k.width, k.height),
             });
         }
-        let corners = find_corners(image, params.cols, params.rows).map_err(|e| {
-            ExtrinsicsError::OpenCv { operation: "findChessboardCorners", message: e.to_string() }
-        })?;
-        let Some(corners) = corners else {
+        let Some((board, corners)) = board_in_image(image, &params.target())? else {
             rejected.push(RejectedImage {
                 name: name.clone(),
-                reason: format!(
-                    "no {}x{} board found in {}",
-                    params.cols,
-                    params.rows,
-                    path.display()
-                ),
+                reason: format!("no {} found in {}", params.target().describe(), path.display()),
             });
             continue;
         };
         found += 1;
-        let raw: Vec<[f64; 2]> = corners.iter().map(|c| [f64::from(c.x), f64::from(c.y)]).collect();
-        let oriented = orient_corners(&raw, image, params.cols as usize, params.rows as usize);
-        let (camera_from_board, rms_px) =
-            camera_from_board(&oriented, k, (params.cols, params.rows, params.square_mm))?;
+        let (camera_from_board, rms_px) = camera_from_points(&board, &corners, k)?;
         if rms_px.is_nan() || rms_px > params.max_rms_px {
             rejected.push(RejectedImage {
                 name: name.clone(),
@@ -225,8 +231,7 @@ pub fn calibrate_extrinsics(
     if found == 0 {
         return Err(ExtrinsicsError::NoBoardFound {
             dir: dir.to_path_buf(),
-            cols: params.cols,
-            rows: params.rows,
+            board: params.target().describe(),
             images: images.len(),
         });
     }

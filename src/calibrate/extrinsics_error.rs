@@ -19,14 +19,12 @@ pub enum ExtrinsicsError {
         expected: (u32, u32),
     },
     /// The board was found in none of the images.
-    #[error("{}: no {cols}×{rows} chessboard found in any of the {images} images", dir.display())]
+    #[error("{}: no {board} found in any of the {images} images", dir.display())]
     NoBoardFound {
         /// The camera's image folder.
         dir: PathBuf,
-        /// Inner corners per row of the board looked for.
-        cols: u32,
-        /// Inner corners per column of the board looked for.
-        rows: u32,
+        /// The board looked for, e.g. "9×6 chessboard".
+        board: String,
         /// How many images were searched.
         images: usize,
     },
@@ -63,4 +61,20 @@ pub enum ExtrinsicsError {
 /// A mapper from an OpenCV error to [`ExtrinsicsError::OpenCv`] for `operation`.
 pub(crate) fn cv(operation: &'static str) -> impl Fn(opencv::Error) -> ExtrinsicsError {
     move |e| ExtrinsicsError::OpenCv { operation, message: e.message }
+}
+
+/// The board detectors report OpenCV failures and parameter problems (a ChArUco board taken
+/// for a chessboard) as [`super::error::StereoCalibError`]s; anything else they never give is
+/// kept as its message.
+impl From<super::error::StereoCalibError> for ExtrinsicsError {
+    fn from(e: super::error::StereoCalibError) -> Self {
+        use super::error::StereoCalibError as S;
+        match e {
+            S::OpenCv { operation, message } => ExtrinsicsError::OpenCv { operation, message },
+            S::InvalidParams { key, reason } => ExtrinsicsError::InvalidParams { key, reason },
+            other => {
+                ExtrinsicsError::OpenCv { operation: "board detection", message: other.to_string() }
+            }
+        }
+    }
 }

@@ -3,6 +3,7 @@
 
 use super::extrinsics_error::{cv, ExtrinsicsError};
 use super::simulate::BoardPose;
+use super::target::{detect, Pattern, Target};
 use dsloc_hal::{GrayImage, Intrinsics, Mount};
 use nalgebra::{Isometry3, Matrix3, Rotation3, Translation3, UnitQuaternion, Vector3};
 use opencv::core::{Mat, Point2f, Point3f, Vector};
@@ -135,7 +136,47 @@ pub(crate) fn camera_from_board(
     k: &Intrinsics,
     (cols, rows, square_mm): (u32, u32, f64),
 ) -> Result<(Isometry3<f64>, f64), ExtrinsicsError> {
-    let board = board_points_centred(cols, rows, square_mm);
+    camera_from_points(&board_points_centred(cols, rows, square_mm), corners, k)
+}
+
+/// Board points (board frame) and where they are in the image, px, in step.
+pub(crate) type BoardInImage = (Vec<Vector3<f64>>, Vec<[f64; 2]>);
+
+/// The board's points (board frame, origin at the grid centre) and where they are in `image`:
+/// a chessboard's corners put in the board frame's order by [`orient_corners`], a ChArUco
+/// board's by their ids; `None` when the board is not found.
+pub(crate) fn board_in_image(
+    image: &GrayImage,
+    target: &Target,
+) -> Result<Option<BoardInImage>, ExtrinsicsError> {
+    let found = detect(image, target)?;
+    let Some(found) = found else { return Ok(None) };
+    let raw: Vec<[f64; 2]> =
+        found.points.iter().map(|c| [f64::from(c.x), f64::from(c.y)]).collect();
+    let (cols, rows, s) = (target.cols, target.rows, target.square_mm);
+    Ok(Some(match target.pattern {
+        Pattern::Chessboard => (
+            board_points_centred(cols, rows, s),
+            orient_corners(&raw, image, cols as usize, rows as usize),
+        ),
+        Pattern::Charuco { .. } => {
+            let (ci, cj) = (f64::from(cols - 1) / 2.0, f64::from(rows - 1) / 2.0);
+            let at = |id: u32| {
+                let (i, j) = (f64::from(id % cols), f64::from(id / cols));
+                Vector3::new((i - ci) * s, (j - cj) * s, 0.0)
+            };
+            (found.ids.iter().map(|&id| at(id)).collect(), raw)
+        }
+    }))
+}
+
+/// The board's pose in the camera from its points `board` (board frame) seen at `corners`,
+/// and their RMS reprojection error, px.
+pub(crate) fn camera_from_points(
+    board: &[Vector3<f64>],
+    corners: &[[f64; 2]],
+    k: &Intrinsics,
+) -> Result<(Isometry3<f64>, f64), ExtrinsicsError> {
     let object: Vector<Point3f> =
         board.iter().map(|p| Point3f::new(p.x as f32, p.y as f32, 0.0)).collect();
     let image: Vector<Point2f> =
@@ -164,7 +205,7 @@ pub(crate) fn camera_from_board(
         let q = k.project(&(iso * nalgebra::Point3::from(*p)).coords);
         sum += q.map_or(f64::INFINITY, |q| (q.x - c[0]).powi(2) + (q.y - c[1]).powi(2));
     }
-    Ok((iso, (sum / board.len() as f64).sqrt()))
+    Ok((iso, (sum / board.len().max(1) as f64).sqrt()))
 }
 
 #[cfg(test)]

@@ -40,9 +40,7 @@ pub(crate) fn board_points_in_view(
     params: &LaserCalibParams,
 ) -> Result<ViewOutcome, LaserCalibError> {
     let rejected = |board_found, reason| Ok(ViewOutcome::Rejected { board_found, reason });
-    let corners = find_corners(&view.off, params.cols, params.rows).map_err(|e| {
-        LaserCalibError::OpenCv { operation: "findChessboardCorners", message: e.to_string() }
-    })?;
+    let corners = find_corners(&view.off, params.cols, params.rows)?;
     let Some(corners) = corners else {
         return rejected(false, format!("no board found in {}", view.off_path.display()));
     };

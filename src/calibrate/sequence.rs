@@ -91,9 +91,8 @@ pub fn calibrate_sequence(
                 expected: (k.width, k.height),
             });
         }
-        let corners = find_corners(&s.image, params.cols, params.rows).map_err(|e| {
-            ExtrinsicsError::OpenCv { operation: "findChessboardCorners", message: e.to_string() }
-        })?;
+        let corners =
+            find_corners(&s.image, params.cols, params.rows).map_err(ExtrinsicsError::from)?;
         let Some(corners) = corners else {
             let reason =
                 format!("no {}x{} board found in {}", params.cols, params.rows, s.path.display());
@@ -119,11 +118,10 @@ pub fn calibrate_sequence(
         pnp_rms.push(rms);
     }
     if found == 0 {
-        let (cols, rows) = (params.cols, params.rows);
+        let board = super::target::Target::chessboard(params.cols, params.rows, params.square_mm)
+            .describe();
         let images = images.len();
-        return Err(
-            ExtrinsicsError::NoBoardFound { dir: dir.to_path_buf(), cols, rows, images }.into()
-        );
+        return Err(ExtrinsicsError::NoBoardFound { dir: dir.to_path_buf(), board, images }.into());
     }
     if obs.len() < params.min_views {
         return Err(SequenceError::TooFewViews {

@@ -1,7 +1,7 @@
 //! `dsloc calibrate extrinsics`: a camera's mount on the robot from images of a chessboard at a
 //! measured pose; the logic is in `crate::calibrate::extrinsics`.
 
-use super::{parse_board, write_fragment};
+use super::{parse_board, write_fragment, CharucoArgs};
 use crate::calibrate::{
     calibrate_extrinsics_dir, extrinsics_fragment, parse_board_pose, ExtrinsicsCamera,
     ExtrinsicsParams, ExtrinsicsReport,
@@ -25,7 +25,7 @@ pub(in crate::cli) struct ExtrinsicsArgs {
     /// left camera, off/ for the laser camera.
     #[arg(long)]
     images: PathBuf,
-    /// Inner corners of the board, COLSxROWS, one odd and one even (e.g. 9x6).
+    /// Inner corners of the board, COLSxROWS, one odd and one even for a chessboard (e.g. 9x6).
     #[arg(long)]
     board: String,
     /// Side of a square, mm.
@@ -47,6 +47,8 @@ pub(in crate::cli) struct ExtrinsicsArgs {
     /// Fewest usable images.
     #[arg(long, default_value_t = 3)]
     min_views: usize,
+    #[command(flatten)]
+    charuco: CharucoArgs,
 }
 
 pub(in crate::cli) fn extrinsics(args: &ExtrinsicsArgs) -> anyhow::Result<()> {
@@ -62,6 +64,7 @@ pub(in crate::cli) fn extrinsics(args: &ExtrinsicsArgs) -> anyhow::Result<()> {
     };
     let mut params = ExtrinsicsParams::new(cols, rows, args.square, pose, intrinsics);
     params.min_views = args.min_views;
+    params.pattern = args.charuco.pattern()?;
     let report = calibrate_extrinsics_dir(&args.images, camera, &params)?;
     print_report(&report);
     let text = extrinsics_fragment(&report, camera, &args.images.display().to_string())?;
