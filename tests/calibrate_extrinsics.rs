@@ -250,7 +250,7 @@ fn turned_boards_give_the_same_mount() {
 }
 
 /// A ChArUco board at the same pose (a square board would do: the ids fix the orientation).
-/// Measured: as the chessboard, within a millimetre and a tenth of a degree.
+/// Measured: 1.1 mm and 0.05° (the chessboard: 0.6 mm and 0.03°), under the same tolerances.
 #[test]
 fn the_left_cameras_mount_is_recovered_from_a_charuco_board() {
     let calib = dsloc_hal::sim::default_rig().stereo;
