@@ -139,7 +139,7 @@ fn a_world_of_boards_shows_one_per_view_and_the_mounts_follow() {
         let stdout = String::from_utf8_lossy(&run.stdout);
         assert!(run.status.success(), "{camera}: {}{stdout}", String::from_utf8_lossy(&run.stderr));
         // Each camera sees only its own board: the other view is rejected, naming its file.
-        assert!(stdout.contains("rejected: no 9x6 board found"), "{stdout}");
+        assert!(stdout.contains("rejected: no 9×6 chessboard found"), "{stdout}");
         let table: toml::Table = toml::from_str(&std::fs::read_to_string(&frag).unwrap()).unwrap();
         let section = if camera == "left" {
             &table["calibration"]["stereo"]["left_mount"]

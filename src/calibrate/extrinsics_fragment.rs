@@ -12,6 +12,26 @@ pub fn extrinsics_fragment(
     camera: ExtrinsicsCamera,
     source: &str,
 ) -> Result<String, toml::ser::Error> {
+    let worst = report.views.iter().map(|v| v.rms_px).fold(0.0, f64::max);
+    let header = format!(
+        "# Camera mount by `dsloc calibrate extrinsics` from {source}: {} images used, {} \
+         rejected;\n\
+         # corners reproject at most {worst:.3} px RMS; the images' estimates spread {:.3} mm, \
+         {:.4}° (RMS).\n",
+        report.views.len(),
+        report.rejected.len(),
+        report.spread_mm,
+        report.spread_deg,
+    );
+    mount_fragment(&header, &report.mount, camera)
+}
+
+/// `header` (comment lines), then where the fragment goes and `mount` as `camera`'s table.
+pub(super) fn mount_fragment(
+    header: &str,
+    mount: &Mount,
+    camera: ExtrinsicsCamera,
+) -> Result<String, toml::ser::Error> {
     let (table, note) = match camera {
         ExtrinsicsCamera::Left => (
             "stereo.left_mount",
@@ -19,22 +39,13 @@ pub fn extrinsics_fragment(
         ),
         ExtrinsicsCamera::Laser => ("laser.mount", ""),
     };
-    let worst = report.views.iter().map(|v| v.rms_px).fold(0.0, f64::max);
     let mut s = format!(
-        "# Camera mount by `dsloc calibrate extrinsics` from {source}: {} images used, {} \
-         rejected;\n\
-         # corners reproject at most {worst:.3} px RMS; the images' estimates spread {:.3} mm, \
-         {:.4}° (RMS).\n\
-         # Name this file in the configuration's `include`, or replace its [calibration.{table}]\n# table with the one below.\n\
-         {note}\n",
-        report.views.len(),
-        report.rejected.len(),
-        report.spread_mm,
-        report.spread_deg,
+        "{header}# Name this file in the configuration's `include`, or replace its \
+         [calibration.{table}]\n# table with the one below.\n{note}\n"
     );
     // The table header by hand: the mount's keys then stay in the order of `Mount`.
     s += &format!("[calibration.{table}]\n");
-    s += &toml::to_string(&round(&report.mount))?;
+    s += &toml::to_string(&round(mount))?;
     if !s.ends_with('\n') {
         s.push('\n');
     }
@@ -42,7 +53,7 @@ pub fn extrinsics_fragment(
 }
 
 /// The mount to a µm and a micro-degree: far below what the images resolve, easier to read.
-pub(super) fn round(m: &Mount) -> Mount {
+fn round(m: &Mount) -> Mount {
     let r = |v: f64| (v * 1e6).round() / 1e6;
     let r3 = |v: f64| (v * 1e3).round() / 1e3;
     Mount {

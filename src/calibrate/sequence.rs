@@ -94,8 +94,9 @@ pub fn calibrate_sequence(
         let corners =
             find_corners(&s.image, params.cols, params.rows).map_err(ExtrinsicsError::from)?;
         let Some(corners) = corners else {
-            let reason =
-                format!("no {}x{} board found in {}", params.cols, params.rows, s.path.display());
+            let board =
+                super::target::Target::chessboard(params.cols, params.rows, params.square_mm);
+            let reason = format!("no {} found in {}", board.describe(), s.path.display());
             rejected.push(RejectedImage { name: s.name.clone(), reason });
             continue;
         };

@@ -2,7 +2,7 @@
 //! `Mount` table, with the evidence and the given height as comments.
 
 use super::extrinsics::ExtrinsicsCamera;
-use super::extrinsics_fragment::round;
+use super::extrinsics_fragment::mount_fragment;
 use super::sequence_report::SequenceReport;
 
 /// The TOML fragment for `report` of `camera`; `source` (e.g. the image directory) goes into
@@ -12,25 +12,15 @@ pub fn sequence_fragment(
     camera: ExtrinsicsCamera,
     source: &str,
 ) -> Result<String, toml::ser::Error> {
-    let (table, note) = match camera {
-        ExtrinsicsCamera::Left => (
-            "stereo.left_mount",
-            "# The right camera follows from the stereo extrinsics ([calibration.stereo] R, T).\n",
-        ),
-        ExtrinsicsCamera::Laser => ("laser.mount", ""),
-    };
     let worst = report.views.iter().map(|v| v.rms_px).fold(0.0, f64::max);
-    let mut s = format!(
+    let header = format!(
         "# Camera mount by `dsloc calibrate extrinsics-sequence` from {source}: {} images used, \
          {} rejected;\n\
          # corners reproject {:.3} px RMS (worst image {worst:.3} px) under this mount and one \
          board pose;\n\
          # the pairs of moves fit to {:.3} mm, {:.4}° (RMS).\n\
          # The height, position_mm[2] = {:.1} mm, is not observable from planar motion: it is the \
-         one given.\n\
-         # Name this file in the configuration's `include`, or replace its [calibration.{table}]\n\
-         # table with the one below.\n\
-         {note}\n",
+         one given.\n",
         report.views.len(),
         report.rejected.len(),
         report.rms_px,
@@ -38,11 +28,5 @@ pub fn sequence_fragment(
         report.pair_rms_deg,
         report.height_mm,
     );
-    // The table header by hand: the mount's keys then stay in the order of `Mount`.
-    s += &format!("[calibration.{table}]\n");
-    s += &toml::to_string(&round(&report.mount))?;
-    if !s.ends_with('\n') {
-        s.push('\n');
-    }
-    Ok(s)
+    mount_fragment(&header, &report.mount, camera)
 }
