@@ -18,12 +18,11 @@ pub(super) fn capture_sequence(
     moves: &[Move],
     interval_s: Option<f64>,
 ) -> anyhow::Result<()> {
-    let board_cameras = match &devices.sim {
+    let mut board_cameras = match &devices.sim {
         Some(sim) if !sim.world.boards.is_empty() => board_view_cameras(config, sim, 0)
             .map_err(|source| crate::calibrate::CaptureError::Camera { view: 0, source })?,
         _ => None,
     };
-    let mut board_cameras = board_cameras;
     let Devices { stereo: own_stereo, laser: own_laser, wheel, .. } = devices;
     let (stereo, laser): (&mut dyn StereoCamera, &mut dyn LaserLineCamera) =
         match &mut board_cameras {
