@@ -1,6 +1,5 @@
 //! Why one camera's intrinsics could not be calibrated.
 
-use super::error::StereoCalibError;
 use super::folder::FolderError;
 use std::path::PathBuf;
 
@@ -50,20 +49,4 @@ pub enum CameraCalibError {
     },
 }
 
-/// The board detection and the solver report OpenCV failures (and parameter problems) as
-/// [`StereoCalibError`]s; anything else they never give is kept as its message.
-impl From<StereoCalibError> for CameraCalibError {
-    fn from(e: StereoCalibError) -> Self {
-        match e {
-            StereoCalibError::OpenCv { operation, message } => {
-                CameraCalibError::OpenCv { operation, message }
-            }
-            StereoCalibError::InvalidParams { key, reason } => {
-                CameraCalibError::InvalidParams { key, reason }
-            }
-            other => {
-                CameraCalibError::OpenCv { operation: "calibration", message: other.to_string() }
-            }
-        }
-    }
-}
+super::error::from_detection_error!(CameraCalibError);

@@ -53,3 +53,25 @@ pub enum StereoCalibError {
 pub(crate) fn cv(operation: &'static str) -> impl Fn(opencv::Error) -> StereoCalibError {
     move |e| StereoCalibError::OpenCv { operation, message: e.message }
 }
+
+/// `From<StereoCalibError>` for a command's error with `OpenCv` and `InvalidParams` variants:
+/// the board detectors and the solver report OpenCV failures and parameter problems (a
+/// ChArUco board taken for a chessboard) as [`StereoCalibError`]s; anything else they never
+/// give is kept as its message.
+macro_rules! from_detection_error {
+    ($ty:ident) => {
+        impl From<super::error::StereoCalibError> for $ty {
+            fn from(e: super::error::StereoCalibError) -> Self {
+                use super::error::StereoCalibError as S;
+                match e {
+                    S::OpenCv { operation, message } => $ty::OpenCv { operation, message },
+                    S::InvalidParams { key, reason } => $ty::InvalidParams { key, reason },
+                    other => {
+                        $ty::OpenCv { operation: "board detection", message: other.to_string() }
+                    }
+                }
+            }
+        }
+    };
+}
+pub(crate) use from_detection_error;

@@ -93,18 +93,4 @@ pub(crate) fn cv(operation: &'static str) -> impl Fn(opencv::Error) -> LaserCali
     move |e| LaserCalibError::OpenCv { operation, message: e.message }
 }
 
-/// The board detectors report OpenCV failures and parameter problems (a ChArUco board taken
-/// for a chessboard) as [`super::error::StereoCalibError`]s; anything else they never give is
-/// kept as its message.
-impl From<super::error::StereoCalibError> for LaserCalibError {
-    fn from(e: super::error::StereoCalibError) -> Self {
-        use super::error::StereoCalibError as S;
-        match e {
-            S::OpenCv { operation, message } => LaserCalibError::OpenCv { operation, message },
-            S::InvalidParams { key, reason } => LaserCalibError::InvalidParams { key, reason },
-            other => {
-                LaserCalibError::OpenCv { operation: "board detection", message: other.to_string() }
-            }
-        }
-    }
-}
+super::error::from_detection_error!(LaserCalibError);
