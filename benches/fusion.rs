@@ -1,9 +1,9 @@
-//! The fusion of one step's two estimates: paper mode (Tz and θ lines) and joint mode (one
-//! (Tz, Ty, θ) grid), with the paper's error models.
+//! The fusion of one step's two estimates: paper mode (Tz and θ lines, singletons or
+//! consonant evidence) and joint mode (one (Tz, Ty, θ) grid), with the paper's error models.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use dsloc::fusion::{fuse, Evidence, FusionMode, FusionParams, MoveKind, Source};
+use dsloc::fusion::{fuse, Assignment, Evidence, FusionMode, FusionParams, MoveKind, Source};
 use dsloc_hal::Pose2;
 use std::hint::black_box;
 
@@ -19,14 +19,19 @@ fn bench(c: &mut Criterion) {
         uncertainty: 0.4,
     };
     let evidence = [laser, vision];
-    for mode in [FusionMode::Paper, FusionMode::Joint] {
-        let params = FusionParams { mode, ..FusionParams::default() };
+    let cases = [
+        ("paper", FusionMode::Paper, Assignment::Singletons),
+        ("paper_consonant", FusionMode::Paper, Assignment::Consonant),
+        ("joint", FusionMode::Joint, Assignment::Singletons),
+    ];
+    for (name, mode, assignment) in cases {
+        let params = FusionParams { mode, assignment, ..FusionParams::default() };
         let f = fuse(&evidence, MoveKind::Translation, &params).unwrap();
         eprintln!(
-            "{mode:?}: {:?}, {} + {} candidates",
-            f.motion, f.tz.candidates, f.theta.candidates
+            "{name}: {:?}, {} + {} candidates, K {:.3}",
+            f.motion, f.tz.candidates, f.theta.candidates, f.tz.conflict
         );
-        let name = format!("fusion/{mode:?}").to_lowercase();
+        let name = format!("fusion/{name}");
         c.bench_function(&name, |b| {
             b.iter(|| fuse(black_box(&evidence), MoveKind::Translation, &params).unwrap())
         });

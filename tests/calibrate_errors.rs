@@ -93,9 +93,10 @@ fn trials_fit_the_simulators_models_into_a_fragment_that_loads_and_runs() {
     let prefix = format!("dsce_{}_", std::process::id());
     ok(&dsloc(&["run", "--config", path, "--max-steps", "1", "--ipc-prefix", &prefix]));
 
-    // Close to config/sim.toml's models (seeds 100-104), per kind of move: each mean within
-    // the reference σ (3 standard errors of a mean over the route's 16 translations), each σ
-    // within × 1.5.
+    // Close to config/sim.toml's models (seeds 100-104), per kind of move: each median within
+    // the reference σ (3 standard errors over the route's 16 translations), each robust σ
+    // within × 2.5 (the median absolute deviation of 16 errors is a third as efficient as a
+    // standard deviation: 3 standard errors are about × 1.9).
     assert!(text.contains("[fusion.laser_on_rotation]"), "{text}");
     let want = sim_toml().fusion;
     let rotation = |m: Option<SensorModel>| m.expect("a rotation model");
@@ -113,7 +114,7 @@ fn trials_fit_the_simulators_models_into_a_fragment_that_loads_and_runs() {
             "SIFT, turns",
         ),
     ] {
-        sigmas_within(&got, &want, 1.5, what);
+        sigmas_within(&got, &want, 2.5, what);
         for ((axis, g), (_, w)) in axes(&got).into_iter().zip(axes(&want)) {
             assert!((g.mean - w.mean).abs() < w.sigma, "{what} {axis}: {g:?} vs {w:?}");
         }

@@ -9,7 +9,7 @@
 
 use dsloc::config::Config;
 use dsloc::experiment::features::texture_sweep;
-use dsloc::experiment::methods::Method;
+use dsloc::experiment::methods::{Method, MethodParams};
 use dsloc::experiment::route::{motion_of, parse_route, LAB_ROUTE};
 use dsloc::experiment::sweep::{SummaryRow, SWEEP_COLUMNS};
 use dsloc::experiment::world::WorldText;
@@ -201,8 +201,8 @@ fn on_many_trials_both_sensors_beat_the_paper_and_the_fusion_beats_each_sensor()
     // Six trials a level, seeds of their own (not those the models were fitted on).
     let seeds: Vec<u64> = (40..46).collect();
     let methods = [Method::Tricp, Method::Sift, Method::Fusion];
-    let sweep =
-        texture_sweep(&world, &template, &config.fusion, &TEXTURES, &seeds, &methods).unwrap();
+    let estimation = MethodParams { fusion: config.fusion.clone(), safety: config.safety.clone() };
+    let sweep = texture_sweep(&world, &template, &estimation, &TEXTURES, &seeds, &methods).unwrap();
     print!("{}", sweep.summary_table().text());
     let summary = sweep.summary();
     let get = |level: f64, m: Method| -> &SummaryRow {
@@ -228,12 +228,11 @@ fn on_many_trials_both_sensors_beat_the_paper_and_the_fusion_beats_each_sensor()
     beats("SIFT, the lab", sift, PAPER_SIFT_TZ, PAPER_SIFT_THETA);
     assert!(sift.abs_tz_p50 < 1.2 && sift.abs_tz_p90 < 3.0, "SIFT: {sift:?}");
     // Fusion against each sensor alone, every move counted (the odometry where a method has
-    // no estimate): it beats SIFT at every level, TrICP on Tz at every level and on θ in the
-    // lab. With few features it is TrICP's equal on θ, within 10 % (seeds 40–45: 0.084 vs
-    // 0.081° at × 0.1, 0.096 vs 0.092° at × 0.02): SIFT's θ is then poor and TrICP's U on the
-    // turns is too high for its accuracy. On Tz its margin in the lab is small (0.261 vs 0.263
-    // mm; 0.251 vs 0.266 at × 0.1): eight moves without any estimate, at 1.6 mm each, weigh on
-    // both, and on the turns the fusion at times follows SIFT, whose U there is lower.
+    // no estimate, or where the daemon's safety check refuses the fused move): it beats SIFT
+    // at every level, TrICP on Tz at every level and on θ in the lab (seeds 40–45: 0.261 vs
+    // 0.263 mm, 0.059 vs 0.083°; 0.243 vs 0.266 mm at × 0.1, 0.261 vs 0.284 at × 0.02). With
+    // few features SIFT adds nothing to θ and the fusion is TrICP's equal there (0.0807 vs
+    // 0.0810° at × 0.1, 0.0921 vs 0.0920° at × 0.02), bounded at 2 %.
     for level in TEXTURES {
         let (t, s, f) =
             (get(level, Method::Tricp), get(level, Method::Sift), get(level, Method::Fusion));
@@ -244,7 +243,7 @@ fn on_many_trials_both_sensors_beat_the_paper_and_the_fusion_beats_each_sensor()
         if level == 1.0 {
             assert!(f.robot_abs_theta < t.robot_abs_theta, "θ {all}");
         } else {
-            assert!(f.robot_abs_theta <= 1.1 * t.robot_abs_theta, "θ {all}");
+            assert!(f.robot_abs_theta <= 1.02 * t.robot_abs_theta, "θ {all}");
         }
         assert!(f.mean_uncertainty < t.mean_uncertainty.min(s.mean_uncertainty), "U {all}");
     }

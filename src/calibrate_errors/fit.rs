@@ -374,7 +374,8 @@ mod tests {
         s.vision = vec![v(0.5, 50), v(-0.5, 60), v(0.0, 2)];
         let cal = calibrate(&s, &UncertaintyTable::default(), &Default::default(), &rule).unwrap();
         assert_eq!((cal.laser.moves, cal.laser.evidence, cal.laser.fitted), (41, 41, 40));
-        assert!((cal.laser.model.tz_mm.sigma - 0.3038).abs() < 1e-3, "{:?}", cal.laser.model);
+        // Median 0, median absolute deviation 0.3: σ = 1.4826 × 0.3.
+        assert!((cal.laser.model.tz_mm.sigma - 0.4448).abs() < 1e-3, "{:?}", cal.laser.model);
         let bins = &cal.laser_bins;
         assert_eq!((bins[1].samples, bins[1].outliers), (10, 5));
         assert!((cal.laser_table.one_corner - 6.0 / 12.0).abs() < 1e-12);

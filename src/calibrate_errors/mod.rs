@@ -9,7 +9,8 @@
 //! is estimate − truth on Tz (mm), Ty (mm) and θ (°).
 //!
 //! - **Error models** (`[fusion.laser]`, `[fusion.vision]`): [`crate::fusion::ErrorModel::fit`]
-//!   per axis (mean and standard deviation, σ at least 0.2 mm / 0.01°) over the *nominal*
+//!   per axis (median, and σ from the median absolute deviation, at least 0.2 mm / 0.01°:
+//!   robust to the tail of wrong matches, which U accounts for) over the *nominal*
 //!   samples: the full laser profile and the world's own texture, the conditions the robot works
 //!   in. The varied conditions below would measure their own failures, not the sensor's usual
 //!   error. With 10 or more samples of each kind of move, the translations and the rotations

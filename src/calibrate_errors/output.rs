@@ -19,8 +19,9 @@ pub fn fragment(cal: &Calibration, samples: &Samples, date: &str) -> String {
     ));
     s += &format!(
         "#\n\
-         # Error models (paper, Steps 3-4): estimate - truth ~ N(mean, sigma) per axis: the mean\n\
-         # and standard deviation over the moves where the sensor gave evidence in the nominal\n\
+         # Error models (paper, Steps 3-4): estimate - truth ~ N(mean, sigma) per axis: the median\n\
+         # and 1.4826 x the median absolute deviation (robust to the tail of wrong matches, which\n\
+         # U accounts for) over the moves where the sensor gave evidence in the nominal\n\
          # condition (full laser profile, the world's own texture), less those the fusion's gate\n\
          # refuses (false matches, left out of the tables too); sigma at least {mm} mm / {deg} deg.\n\
          # U (Tables 1 and 2), per bin: the share of its estimates whose error is beyond {k} sigma of\n\
@@ -148,9 +149,9 @@ pub fn summary(cal: &Calibration) -> String {
         "moves",
         "with evidence",
         "fitted on",
-        "Tz mm (mean ± σ)",
-        "Ty mm (mean ± σ)",
-        "θ ° (mean ± σ)",
+        "Tz mm (bias ± σ)",
+        "Ty mm (bias ± σ)",
+        "θ ° (bias ± σ)",
     ]);
     let pm = |m: ErrorModel, d: usize| format!("{:.d$} ± {:.d$}", m.mean, m.sigma);
     let row = |name: String, f: &ModelFit, m: &SensorModel, fitted: usize| {

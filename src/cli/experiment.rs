@@ -55,6 +55,7 @@ pub(super) fn run(args: &ExperimentArgs) -> anyhow::Result<()> {
         world,
         walk,
         fusion: config.fusion.clone(),
+        safety: config.safety.clone(),
         map: config.map.clone(),
         trials: args.trials,
         first_seed: args.seed,

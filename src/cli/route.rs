@@ -5,6 +5,7 @@
 
 use crate::config::{Backend, Config};
 use crate::devices;
+use crate::experiment::methods::MethodParams;
 use crate::experiment::route::{parse_route, LAB_ROUTE};
 use crate::experiment::route_maps::{FusedStep, MoveSeen, RouteMaps};
 use crate::experiment::Reading;
@@ -54,6 +55,7 @@ pub(super) fn run(args: &RouteArgs) -> anyhow::Result<()> {
     let pair = d.stereo.capture()?;
     let (mut model_view, _) =
         vision_step(None, &pair, &rectifier, Pose2::default(), &config.vision);
+    let estimation = MethodParams { fusion: config.fusion.clone(), safety: config.safety.clone() };
     let mut maps = RouteMaps::new(Pose2::default(), truth.get(), &config.map);
     maps.start(model_profile.as_ref(), model_view.as_ref());
     println!(
@@ -111,7 +113,7 @@ pub(super) fn run(args: &RouteArgs) -> anyhow::Result<()> {
             profile: profile.as_ref(),
             view: view.as_ref(),
         };
-        let fused = maps.step(&seen, &config.fusion);
+        let fused = maps.step(&seen, &estimation);
         let fused_cell = match fused {
             FusedStep::Fused(m) => fused_errors.cell(&m, &moved),
             FusedStep::Failed(why) => short(&why),

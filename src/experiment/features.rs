@@ -3,13 +3,12 @@
 //! `features_per_m2` (fewer blobs on the walls, fewer SIFT features); the laser sees the same
 //! geometry at every level.
 
-use super::methods::Method;
+use super::methods::{Method, MethodParams};
 use super::runner::run_parallel;
 use super::sweep::{Abscissa, Sweep, TrialRecords};
 use super::walk::{walk, WalkParams};
 use super::world::WorldText;
 use super::ExperimentError;
-use crate::fusion::FusionParams;
 
 /// Texture factors, the world as it is first.
 pub const DEFAULT_TEXTURE: [f64; 9] = [1.0, 0.5, 0.3, 0.2, 0.1, 0.05, 0.03, 0.02, 0.01];
@@ -19,7 +18,7 @@ pub const DEFAULT_TEXTURE: [f64; 9] = [1.0, 0.5, 0.3, 0.2, 0.1, 0.05, 0.03, 0.02
 pub fn texture_sweep(
     world: &WorldText,
     template: &WalkParams,
-    fusion: &FusionParams,
+    estimation: &MethodParams,
     factors: &[f64],
     seeds: &[u64],
     methods: &[Method],
@@ -39,7 +38,7 @@ pub fn texture_sweep(
     for (&(level, trial), w) in jobs.iter().zip(&walks) {
         let records = &w.steps;
         let at = TrialRecords { level: factors[level], trial, seed: seeds[trial], records };
-        sweep.add_trial(at, methods, |r| r.laser, fusion);
+        sweep.add_trial(at, methods, |r| r.laser, estimation);
     }
     Ok(sweep)
 }

@@ -1,14 +1,13 @@
 //! Fig. 9: a route through the world, the laser and SIFT feature maps built with the fusion,
 //! TrICP only and SIFT only, each trial's drift at the end, and the first trial's maps.
 
-use super::methods::{estimate, Method};
+use super::methods::{estimate, Method, MethodParams};
 use super::route_maps::{MoveSeen, RouteMaps};
 use super::runner::run_parallel;
 use super::stats::{step_error, MeanSd};
 use super::table::{cell, Table};
 use super::walk::{walk, Walk, WalkParams};
 use super::ExperimentError;
-use crate::fusion::FusionParams;
 use crate::map::MapParams;
 use dsloc_hal::sim::world::World;
 use dsloc_hal::Pose2;
@@ -47,7 +46,7 @@ pub const MAP_COLUMNS: [&str; 9] = [
 pub fn map_trials(
     world: &World,
     template: &WalkParams,
-    fusion: &FusionParams,
+    estimation: &MethodParams,
     map: &MapParams,
     seeds: &[u64],
     picture: &Path,
@@ -58,7 +57,7 @@ pub fn map_trials(
         let params =
             WalkParams { seed, keep_maps, use_laser: true, use_vision: true, ..template.clone() };
         let walked = walk(world, &params)?;
-        let maps = route_maps(&walked, template.start, fusion, map);
+        let maps = route_maps(&walked, template.start, estimation, map);
         if keep_maps {
             maps.picture(picture)?;
         }
@@ -66,7 +65,7 @@ pub fn map_trials(
             .drift()
             .into_iter()
             .map(|d| {
-                let mut t = method_trial(d.method, &walked, fusion);
+                let mut t = method_trial(d.method, &walked, estimation);
                 (t.trial, t.seed) = (trial, seed);
                 (t.end_position_mm, t.end_heading_deg) = (d.position_mm, d.heading_deg);
                 t
@@ -77,7 +76,12 @@ pub fn map_trials(
 }
 
 /// The maps of one walk.
-fn route_maps(walked: &Walk, start: Pose2, fusion: &FusionParams, map: &MapParams) -> RouteMaps {
+fn route_maps(
+    walked: &Walk,
+    start: Pose2,
+    estimation: &MethodParams,
+    map: &MapParams,
+) -> RouteMaps {
     let mut maps = RouteMaps::new(Pose2::default(), start, map);
     maps.start(walked.first_profile.as_ref(), walked.first_view.as_ref());
     let mut truth = start;
@@ -91,19 +95,19 @@ fn route_maps(walked: &Walk, start: Pose2, fusion: &FusionParams, map: &MapParam
             profile: r.profile.as_ref(),
             view: r.view.as_ref(),
         };
-        maps.step(&seen, fusion);
+        maps.step(&seen, estimation);
     }
     maps
 }
 
 /// `method`'s step errors on a walk (the end pose is the maps' business).
-fn method_trial(method: Method, walked: &Walk, fusion: &FusionParams) -> MapTrial {
+fn method_trial(method: Method, walked: &Walk, estimation: &MethodParams) -> MapTrial {
     let mut estimated = 0;
     let errors: Vec<[f64; 3]> = walked
         .steps
         .iter()
         .map(|r| {
-            let e = estimate(method, r, r.laser.and_then(|l| l.reading), fusion);
+            let e = estimate(method, r, r.laser.and_then(|l| l.reading), estimation);
             estimated += usize::from(e.motion.is_some());
             step_error(&e.used(r.guess), &r.truth)
         })

@@ -1,12 +1,21 @@
 //! The ways of estimating a move that the experiments compare: each sensor alone (its
-//! evidence, U < 1) and their Dempster–Shafer fusion as the daemon runs it (validation gate
-//! around the odometry, then Dempster's rule). A method without an estimate leaves the robot
-//! on its odometry.
+//! evidence, U < 1, as in the paper) and their Dempster–Shafer fusion as the daemon runs it
+//! (validation gate around the odometry, Dempster's rule, then the safety check of `[safety]`:
+//! the daemon never moves on a fused move too uncertain or too conflicting). A method without
+//! an estimate leaves the robot on its odometry.
 
 use super::walk::{Reading, StepRecord};
 use crate::daemon::gated_evidence;
-use crate::fusion::{fuse, FusionParams, MoveKind};
+use crate::fusion::{fuse, FusedEstimate, FusionParams, MoveKind};
+use crate::safety::{trusted, Refusal, SafetyParams};
 use dsloc_hal::Pose2;
+
+/// How the methods estimate a move: the fusion's parameters and the daemon's safety limits.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MethodParams {
+    pub fusion: FusionParams,
+    pub safety: SafetyParams,
+}
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Method {
@@ -68,14 +77,26 @@ pub fn fused(
     laser: Option<Reading>,
     vision: Option<Reading>,
     odometry: Pose2,
-    params: &FusionParams,
+    params: &MethodParams,
 ) -> MethodEstimate {
-    let pair = |r: Option<Reading>| r.map(|r| (r.motion, r.uncertainty));
-    let evidence = gated_evidence(pair(laser), pair(vision), odometry, params).evidence;
-    match fuse(&evidence, MoveKind::of(&odometry), params) {
+    match judged(laser, vision, odometry, params) {
         Ok(f) => MethodEstimate { motion: Some(f.motion), uncertainty: f.tz.frame_mass },
         Err(_) => MethodEstimate::NONE,
     }
+}
+
+/// The fused move as the daemon judges it: the gate, Dempster's rule, the safety check.
+pub fn judged(
+    laser: Option<Reading>,
+    vision: Option<Reading>,
+    odometry: Pose2,
+    params: &MethodParams,
+) -> Result<FusedEstimate, Refusal> {
+    let pair = |r: Option<Reading>| r.map(|r| (r.motion, r.uncertainty));
+    let fusion = &params.fusion;
+    let evidence = gated_evidence(pair(laser), pair(vision), odometry, fusion).evidence;
+    let fused = fuse(&evidence, MoveKind::of(&odometry), fusion);
+    trusted(&fused, &params.safety).cloned()
 }
 
 /// `method` on `step`, with `laser` standing for the laser's reading (the full profile's or
@@ -84,7 +105,7 @@ pub fn estimate(
     method: Method,
     step: &StepRecord,
     laser: Option<Reading>,
-    params: &FusionParams,
+    params: &MethodParams,
 ) -> MethodEstimate {
     let vision = step.vision.and_then(|v| v.reading);
     match method {

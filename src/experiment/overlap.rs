@@ -4,12 +4,11 @@
 //! stay as they are, so the SIFT estimate is constant and the fusion shows what the overlap
 //! does to it.
 
-use super::methods::Method;
+use super::methods::{Method, MethodParams};
 use super::runner::run_parallel;
 use super::sweep::{Abscissa, Sweep, TrialRecords};
 use super::walk::{walk, WalkParams};
 use super::ExperimentError;
-use crate::fusion::FusionParams;
 use dsloc_hal::sim::world::World;
 
 /// Shares of the current profile kept, the full profile first.
@@ -21,7 +20,7 @@ pub const METHODS: [Method; 3] = [Method::Tricp, Method::Sift, Method::Fusion];
 pub fn overlap_sweep(
     world: &World,
     template: &WalkParams,
-    fusion: &FusionParams,
+    estimation: &MethodParams,
     shares: &[f64],
     seeds: &[u64],
 ) -> Result<Sweep, ExperimentError> {
@@ -40,7 +39,7 @@ pub fn overlap_sweep(
     for (k, &share) in shares.iter().enumerate() {
         for (trial, (w, &seed)) in walks.iter().zip(seeds).enumerate() {
             let at = TrialRecords { level: share, trial, seed, records: &w.steps };
-            sweep.add_trial(at, &METHODS, |r| r.windows.get(k).copied(), fusion);
+            sweep.add_trial(at, &METHODS, |r| r.windows.get(k).copied(), estimation);
         }
     }
     Ok(sweep)

@@ -1,10 +1,8 @@
 //! The maps of a route, one per method (fusion, TrICP only, SIFT only), as in the paper's
 //! Fig. 9, with the simulator's ground truth.
 
-use super::methods::Method;
+use super::methods::{judged, single, Method, MethodParams};
 use super::walk::Reading;
-use crate::daemon::gated_evidence;
-use crate::fusion::{fuse, FusionParams, MoveKind};
 use crate::laser::Profile;
 use crate::map::{write_picture, FeatureMap, LaserMap, MapError, MapParams, Panel, PictureStyle};
 use crate::vision::StereoView;
@@ -104,20 +102,17 @@ impl RouteMaps {
         }
     }
 
-    /// Fuse one move's evidence (validation gate, then Dempster's rule, as the daemon does),
-    /// advance each method (one without an estimate falls back on the odometry), and map
-    /// what was seen.
-    pub fn step(&mut self, seen: &MoveSeen<'_>, params: &FusionParams) -> FusedStep {
-        let pair = |r: Option<Reading>| r.map(|r| (r.motion, r.uncertainty));
-        let evidence =
-            gated_evidence(pair(seen.laser), pair(seen.vision), seen.odometry, params).evidence;
-        let fused = fuse(&evidence, MoveKind::of(&seen.odometry), params);
+    /// Fuse one move's evidence as the daemon does (module `methods`), advance each method
+    /// (one without an estimate, or refused, falls back on the odometry), and map what was
+    /// seen.
+    pub fn step(&mut self, seen: &MoveSeen<'_>, params: &MethodParams) -> FusedStep {
+        let fused = judged(seen.laser, seen.vision, seen.odometry, params);
         let odometry = seen.odometry;
         let [f, l, s] = &mut self.tracks;
         let (profile, view) = (seen.profile, seen.view);
         f.step(fused.as_ref().map_or(odometry, |e| e.motion), profile, view);
-        l.step(Reading::evidence(seen.laser).unwrap_or(odometry), profile, view);
-        s.step(Reading::evidence(seen.vision).unwrap_or(odometry), profile, view);
+        l.step(single(seen.laser).used(odometry), profile, view);
+        s.step(single(seen.vision).used(odometry), profile, view);
         self.truth.push(seen.truth);
         match fused {
             Ok(e) => FusedStep::Fused(e.motion),

@@ -3,7 +3,7 @@
 
 use super::features::{texture_sweep, DEFAULT_TEXTURE};
 use super::maps::{map_csv, map_summary, map_trials};
-use super::methods::Method;
+use super::methods::{Method, MethodParams};
 use super::overlap::{overlap_sweep, DEFAULT_SHARES, METHODS as OVERLAP_METHODS};
 use super::plot::write_plot;
 use super::sweep::Sweep;
@@ -12,6 +12,7 @@ use super::world::WorldText;
 use super::ExperimentError;
 use crate::fusion::FusionParams;
 use crate::map::MapParams;
+use crate::safety::SafetyParams;
 use std::path::{Path, PathBuf};
 use std::str::FromStr;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
@@ -61,6 +62,8 @@ pub struct ExperimentParams {
     /// The sensors, the route and the odometry; the experiment sets the seeds and sensors.
     pub walk: WalkParams,
     pub fusion: FusionParams,
+    /// The daemon's limits the fused move must pass (module `methods`).
+    pub safety: SafetyParams,
     pub map: MapParams,
     pub trials: usize,
     /// Trial k runs under sensor seed `first_seed + k`, the same at every level.
@@ -100,7 +103,8 @@ pub fn run_experiment(
     let seeds: Vec<u64> =
         (0..params.trials as u64).map(|k| params.first_seed.wrapping_add(k)).collect();
     let levels = |default: &[f64]| params.levels.clone().unwrap_or_else(|| default.to_vec());
-    let (w, f) = (&params.walk, &params.fusion);
+    let estimation = MethodParams { fusion: params.fusion.clone(), safety: params.safety.clone() };
+    let (w, f) = (&params.walk, &estimation);
     let sweep_out = |sweep: Sweep, methods: &[Method]| -> Result<String, ExperimentError> {
         sweep.csv().write_csv(&csv)?;
         write_plot(&png, &sweep.figure(methods))?;

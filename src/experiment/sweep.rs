@@ -3,12 +3,11 @@
 //! (level, method), in the paper's terms: the mean and standard deviation of the error
 //! (estimate − truth) over the moves the method estimated.
 
-use super::methods::{estimate, Method, MethodEstimate};
+use super::methods::{estimate, Method, MethodEstimate, MethodParams};
 use super::plot::{Figure, PlotPanel, PlotPoint, Series};
 use super::stats::{quantile, step_error, MeanSd};
 use super::table::{cell, Table};
 use super::walk::{LaserOutcome, StepRecord};
-use crate::fusion::FusionParams;
 use dsloc_hal::Pose2;
 
 /// One method's result on one move.
@@ -308,7 +307,7 @@ impl Sweep {
         trial: TrialRecords<'_>,
         methods: &[Method],
         laser_of: impl Fn(&StepRecord) -> Option<LaserOutcome>,
-        fusion: &FusionParams,
+        params: &MethodParams,
     ) {
         for (step, record) in trial.records.iter().enumerate() {
             let laser = laser_of(record);
@@ -321,7 +320,7 @@ impl Sweep {
             };
             let reading = laser.and_then(|l| l.reading);
             for &method in methods {
-                let estimate = estimate(method, record, reading, fusion);
+                let estimate = estimate(method, record, reading, params);
                 self.rows.push(SweepRow::new(
                     trial.level,
                     (trial.trial, trial.seed, step),

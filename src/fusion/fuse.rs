@@ -1,10 +1,11 @@
 //! Assignment and decision (paper, Steps 2–5): candidate poses around the estimates, a mass
 //! function per sensor from its error model and U, Dempster's rule, the candidate of highest
-//! mass. Paper mode fuses Tz and θ on candidate lines of their own and combines Ty; joint mode
-//! uses one grid over (Tz, Ty, θ).
+//! mass (or plausibility, with consonant evidence). Paper mode fuses Tz and θ on candidate
+//! lines of their own and combines Ty; joint mode uses one grid over (Tz, Ty, θ).
 
+use super::consonant::{self, joint_contour, Consonant};
 use super::dempster::{combine_all, CombineError, MassError, MassFunction};
-use super::params::{ErrorModel, FusionMode, FusionParams, MoveKind, SensorModel};
+use super::params::{Assignment, ErrorModel, FusionMode, FusionParams, MoveKind, SensorModel};
 use dsloc_hal::Pose2;
 use nalgebra::Matrix3;
 
@@ -27,7 +28,7 @@ pub struct Evidence {
 /// The fusion on one axis (paper mode), or on the joint grid.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Decision {
-    /// Mass of the winning candidate.
+    /// Mass of the winning candidate; with consonant evidence, its plausibility.
     pub winner_mass: f64,
     /// Dempster's conflict K of the combination.
     pub conflict: f64,
@@ -129,7 +130,7 @@ impl Axis {
 type Outcome = (Pose2, Decision, Decision, Matrix3<f64>);
 
 /// Dempster over one axis: the winning candidate, the decision and the variance of the
-/// singleton masses about the winner.
+/// fused value.
 fn fuse_axis(
     sources: &[(Evidence, SensorModel)],
     value: impl Fn(&Evidence) -> f64,
@@ -140,9 +141,22 @@ fn fuse_axis(
     let estimates: Vec<(f64, ErrorModel)> =
         sources.iter().map(|(e, m)| (value(e), model(m))).collect();
     let axis = Axis::new(&estimates, resolution, params.margin_sigmas, 200_000);
+    match params.assignment {
+        Assignment::Singletons => singletons_axis(sources, &estimates, &axis),
+        Assignment::Consonant => consonant_axis(sources, &estimates, &axis),
+    }
+}
+
+/// Masses on the candidates (paper, Steps 3–5); the variance is the spread of the combined
+/// singleton masses about the winner.
+fn singletons_axis(
+    sources: &[(Evidence, SensorModel)],
+    estimates: &[(f64, ErrorModel)],
+    axis: &Axis,
+) -> Result<(f64, Decision, f64), FusionError> {
     let masses = sources
         .iter()
-        .zip(&estimates)
+        .zip(estimates)
         .map(|((e, _), (est, m))| {
             let p: Vec<f64> = (0..axis.count).map(|i| m.density(*est, axis.value(i))).collect();
             MassFunction::from_probabilities(&p, e.uncertainty)
@@ -163,6 +177,44 @@ fn fuse_axis(
         candidates: axis.count,
     };
     Ok((best, decision, variance))
+}
+
+/// Consonant evidence (module `consonant`): the candidate of highest combined plausibility;
+/// the variance from the curvature of the combined contour there.
+fn consonant_axis(
+    sources: &[(Evidence, SensorModel)],
+    estimates: &[(f64, ErrorModel)],
+    axis: &Axis,
+) -> Result<(f64, Decision, f64), FusionError> {
+    let line: Vec<Consonant> = sources
+        .iter()
+        .zip(estimates)
+        .map(|((e, _), (est, m))| Consonant {
+            centre: m.unbiased(*est),
+            sigma: m.sigma,
+            uncertainty: e.uncertainty,
+        })
+        .collect();
+    let contour: Vec<f64> = (0..axis.count).map(|i| joint_contour(&line, axis.value(i))).collect();
+    let winner = (0..contour.len()).fold(0, |b, i| if contour[i] > contour[b] { i } else { b });
+    let best = consonant::refine(&line, axis.value(winner), axis.step);
+    let conflict = consonant::conflict(&line, axis.value(0), axis.value(axis.count - 1));
+    let agreement = 1.0 - conflict;
+    // Sensors sure of themselves (U = 0) and far apart: nothing to normalise, as with singletons.
+    if agreement < 1e-12 {
+        return Err(CombineError::TotalConflict { conflict }.into());
+    }
+    let theta: f64 = line.iter().map(|s| s.uncertainty).product();
+    let widest = line.iter().map(|s| s.sigma * s.sigma).fold(0.0, f64::max);
+    let variance = consonant::variance_at(&line, best).unwrap_or(widest);
+    let decision = Decision {
+        // The winner's plausibility: no single candidate holds mass of its own here.
+        winner_mass: (joint_contour(&line, best) / agreement).min(1.0),
+        conflict,
+        frame_mass: (theta / agreement).min(1.0),
+        candidates: axis.count,
+    };
+    Ok((best, decision, variance + axis.step * axis.step / 12.0))
 }
 
 /// Where between its neighbours the mass peaks at candidate `i`, in steps (−½..½): the vertex

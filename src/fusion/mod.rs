@@ -1,6 +1,7 @@
 //! Dempster–Shafer fusion (paper, section 5): a general evidence-combination core, and the
 //! assignment and decision of Steps 2–5 over candidate poses.
 
+pub mod consonant;
 pub mod dempster;
 mod fuse;
 mod gate;
@@ -8,4 +9,6 @@ pub mod params;
 
 pub use fuse::{fuse, Decision, Evidence, FusedEstimate, FusionError, Source};
 pub use gate::{gate, Gated};
-pub use params::{ErrorModel, FusionMode, FusionParams, MoveKind, OdometrySource, SensorModel};
+pub use params::{
+    Assignment, ErrorModel, FusionMode, FusionParams, MoveKind, OdometrySource, SensorModel,
+};

@@ -31,6 +31,20 @@ impl MoveKind {
     }
 }
 
+/// σ of a Gaussian over its median absolute deviation.
+const MAD_TO_SIGMA: f64 = 1.4826;
+
+/// The median of finite values (at least one).
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        0.5 * (v[n / 2 - 1] + v[n / 2])
+    }
+}
+
 /// A Gaussian model of a sensor's error on one axis: estimate − truth ~ N(mean, sigma).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -53,17 +67,19 @@ impl ErrorModel {
     }
 
     /// The model of measured errors (estimate − truth), as the paper fits its curves from
-    /// experiments: their mean and standard deviation, σ at least `min_sigma`. `None` for
-    /// fewer than two finite errors.
+    /// experiments, robustly: the bias is their median and σ their median absolute deviation
+    /// × 1.4826 (the standard deviation, for Gaussian errors), at least `min_sigma`. The errors
+    /// of a matcher have a heavy tail (a wrong minimum now and then), which the fusion's U
+    /// accounts for; a mean and standard deviation would shift every estimate by the tail.
+    /// `None` for fewer than two finite errors.
     pub fn fit(errors: &[f64], min_sigma: f64) -> Option<ErrorModel> {
         let finite: Vec<f64> = errors.iter().copied().filter(|e| e.is_finite()).collect();
         if finite.len() < 2 {
             return None;
         }
-        let n = finite.len() as f64;
-        let mean = finite.iter().sum::<f64>() / n;
-        let var = finite.iter().map(|e| (e - mean).powi(2)).sum::<f64>() / (n - 1.0);
-        Some(ErrorModel { mean, sigma: var.sqrt().max(min_sigma) })
+        let centre = median(finite.clone());
+        let spread = median(finite.iter().map(|e| (e - centre).abs()).collect());
+        Some(ErrorModel { mean: centre, sigma: (MAD_TO_SIGMA * spread).max(min_sigma) })
     }
 
     /// The candidate this model alone would choose: the estimate less the bias.
@@ -107,6 +123,19 @@ pub enum FusionMode {
     Joint,
 }
 
+/// How a sensor's error model is turned into evidence on a candidate line (paper mode).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Assignment {
+    /// The paper (Steps 3–4): each candidate gets the model's probability, times 1 − U. On a
+    /// line finer than the σ the fused move is one sensor's estimate, the sharper one's.
+    #[default]
+    Singletons,
+    /// The model's level sets as nested focal intervals (module `consonant`): the decision no
+    /// longer depends on the spacing, and agreeing sensors are averaged.
+    Consonant,
+}
+
 /// The wheel odometry as an optional third source.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -122,6 +151,9 @@ pub struct OdometrySource {
 #[serde(deny_unknown_fields, default)]
 pub struct FusionParams {
     pub mode: FusionMode,
+    /// Paper mode: how each model becomes evidence on the candidate lines (the joint grid
+    /// always takes singletons).
+    pub assignment: Assignment,
     /// Candidate spacing on Tz and Ty, mm.
     pub resolution_mm: f64,
     /// Candidate spacing on θ, degrees.
@@ -151,6 +183,7 @@ impl Default for FusionParams {
     fn default() -> Self {
         FusionParams {
             mode: FusionMode::Paper,
+            assignment: Assignment::Singletons,
             resolution_mm: 0.5,
             resolution_deg: 0.02,
             margin_sigmas: 3.0,
@@ -221,9 +254,12 @@ mod tests {
     use super::*;
 
     #[test]
-    fn fitting_gives_mean_and_deviation_with_a_floor() {
+    fn fitting_gives_median_and_robust_deviation_with_a_floor() {
         let m = ErrorModel::fit(&[1.0, 3.0, f64::NAN, 2.0], 0.1).unwrap();
-        assert!((m.mean - 2.0).abs() < 1e-12 && (m.sigma - 1.0).abs() < 1e-12);
+        assert!((m.mean - 2.0).abs() < 1e-12 && (m.sigma - 1.4826).abs() < 1e-12, "{m:?}");
+        // One wild error moves neither.
+        let m = ErrorModel::fit(&[1.0, 3.0, 2.0, 2.5, 1.5, 400.0], 0.1).unwrap();
+        assert!((m.mean - 2.25).abs() < 1e-12 && m.sigma < 1.5, "{m:?}");
         assert_eq!(ErrorModel::fit(&[5.0, 5.0], 0.5), Some(ErrorModel::new(5.0, 0.5)));
         assert_eq!(ErrorModel::fit(&[1.0], 0.1), None);
         assert!(FusionParams::default().validate("fusion").is_empty());

@@ -8,6 +8,10 @@ fn params(mode: FusionMode) -> FusionParams {
     FusionParams { mode, ..FusionParams::default() }
 }
 
+fn assigned(assignment: Assignment) -> FusionParams {
+    FusionParams { assignment, ..FusionParams::default() }
+}
+
 #[test]
 fn one_source_passes_through_less_its_bias() {
     for mode in [FusionMode::Paper, FusionMode::Joint] {
@@ -50,33 +54,82 @@ fn bad_evidence_is_named() {
 
 #[test]
 fn agreeing_sensors_give_the_agreed_move_with_a_smaller_spread() {
-    let p = FusionParams::default();
-    // Both estimates carry their paper biases on top of a true 500 mm, 0.3° move.
-    let laser = evidence(Source::Laser, 516.0, 0.0, 0.5, 0.2);
-    let vision = evidence(Source::Vision, 507.0, 0.0, 0.4, 0.2);
-    let f = fuse(&[laser, vision], MoveKind::Translation, &p).unwrap();
-    assert!((f.motion.z_mm - 500.0).abs() <= 0.5, "{:?}", f.motion);
-    assert!((f.motion.theta_rad.to_degrees() - 0.3).abs() <= 0.03, "{:?}", f.motion);
-    // m(Θ) = U1·U2/(1 − K): less than either sensor's.
-    assert!(f.tz.frame_mass < 0.2 * 0.2 / (1.0 - f.tz.conflict) + 1e-12);
-    assert!(f.tz.winner_mass > 0.0 && f.tz.conflict > 0.0 && f.tz.conflict < 1.0);
-    let sd = f.covariance[(0, 0)].sqrt();
-    assert!(sd > 1.0 && sd < 10.0, "Tz sd {sd} between the sensors' 6 and 10 mm");
+    for assignment in [Assignment::Singletons, Assignment::Consonant] {
+        let p = assigned(assignment);
+        // Both estimates carry their paper biases on top of a true 500 mm, 0.3° move.
+        let laser = evidence(Source::Laser, 516.0, 0.0, 0.5, 0.2);
+        let vision = evidence(Source::Vision, 507.0, 0.0, 0.4, 0.2);
+        let f = fuse(&[laser, vision], MoveKind::Translation, &p).unwrap();
+        assert!((f.motion.z_mm - 500.0).abs() <= 0.5, "{assignment:?}: {:?}", f.motion);
+        assert!((f.motion.theta_rad.to_degrees() - 0.3).abs() <= 0.03, "{:?}", f.motion);
+        // m(Θ) = U1·U2/(1 − K): less than either sensor's.
+        let k = f.tz.conflict;
+        assert!((f.tz.frame_mass - 0.2 * 0.2 / (1.0 - k)).abs() < 1e-12, "{assignment:?}");
+        assert!(f.tz.frame_mass < 0.2, "{assignment:?}");
+        assert!(f.tz.winner_mass > 0.0 && (0.0..1.0).contains(&k), "{assignment:?}");
+        let sd = f.covariance[(0, 0)].sqrt();
+        assert!(sd > 1.0 && sd < 10.0, "{assignment:?}: Tz sd {sd} between 6 and 10 mm");
+    }
+}
+
+#[test]
+fn consonant_evidence_averages_sensors_that_agree() {
+    // Unbiased 500 (σ 6) and 505 mm (σ 10), both sure: near the precision-weighted mean
+    // 501.3 (a little short of it: U's floor flattens each contour's tails); singletons on a
+    // 0.5 mm line stay nearer the sharper sensor.
+    let laser = evidence(Source::Laser, 516.0, 0.0, 0.2, 0.1);
+    let vision = evidence(Source::Vision, 512.0, 0.0, 0.1, 0.1);
+    let weighted = (500.0 / 36.0 + 505.0 / 100.0) / (1.0 / 36.0 + 1.0 / 100.0);
+    let c = fuse(&[laser, vision], MoveKind::Translation, &assigned(Assignment::Consonant));
+    let c = c.unwrap();
+    assert!(c.motion.z_mm > 501.0 && c.motion.z_mm < weighted, "{:?} vs {weighted}", c.motion);
+    assert!(c.tz.conflict < 0.2, "{}", c.tz.conflict);
+    let s = fuse(&[laser, vision], MoveKind::Translation, &assigned(Assignment::Singletons));
+    let s = s.unwrap();
+    let off = |f: &FusedEstimate| (f.motion.z_mm - weighted).abs();
+    assert!(off(&s) > off(&c) + 0.2, "{:?} {:?}", s.motion, c.motion);
+    // The fused σ is below the sharper sensor's 6 mm / √(1 − U).
+    let sd = c.covariance[(0, 0)].sqrt();
+    assert!(sd < 6.0 / 0.9f64.sqrt() && sd > 4.0, "{sd}");
+}
+
+#[test]
+fn consonant_evidence_does_not_depend_on_the_candidate_spacing() {
+    let laser = evidence(Source::Laser, 516.0, 0.0, 20.2, 0.3);
+    let vision = evidence(Source::Vision, 509.0, 0.0, 20.5, 0.4);
+    let at = |mm: f64, deg: f64| {
+        let p = FusionParams {
+            resolution_mm: mm,
+            resolution_deg: deg,
+            ..assigned(Assignment::Consonant)
+        };
+        fuse(&[laser, vision], MoveKind::Rotation, &p).unwrap()
+    };
+    let (coarse, fine) = (at(1.0, 0.1), at(0.01, 0.001));
+    assert!((coarse.motion.z_mm - fine.motion.z_mm).abs() < 1e-6, "{coarse:?} {fine:?}");
+    let dth = (coarse.motion.theta_rad - fine.motion.theta_rad).to_degrees().abs();
+    assert!(dth < 1e-6, "{dth}");
+    assert!((coarse.tz.conflict - fine.tz.conflict).abs() < 1e-3);
 }
 
 #[test]
 fn the_surer_sensor_wins_a_disagreement() {
-    // On a fine candidate line the cross terms m1(c)·U2 + U1·m2(c) of equation (6) outweigh the
-    // product m1(c)·m2(c): the winner is the peak of the sensor with the larger (1 − U)/σ.
-    let p = FusionParams::default();
+    // Far apart, the cross terms m1(c)·U2 + U1·m2(c) of equation (6) outweigh the product
+    // m1(c)·m2(c) under either assignment: the winner is the peak of the surer sensor.
+    for assignment in [Assignment::Singletons, Assignment::Consonant] {
+        the_surer_sensor_wins(assigned(assignment));
+    }
+}
+
+fn the_surer_sensor_wins(p: FusionParams) {
     let laser = |u| evidence(Source::Laser, 516.0, 0.0, 0.2, u); // unbiased 500 mm
     let vision = |u| evidence(Source::Vision, 547.0, 0.0, 0.1, u); // unbiased 540 mm
     let f = fuse(&[laser(0.2), vision(0.9)], MoveKind::Translation, &p).unwrap();
-    assert!((f.motion.z_mm - 500.0).abs() <= 0.5, "{:?}", f.motion);
+    assert!((f.motion.z_mm - 500.0).abs() <= 0.5, "{:?}: {:?}", p.assignment, f.motion);
     let g = fuse(&[laser(0.5), vision(0.05)], MoveKind::Translation, &p).unwrap();
-    assert!((g.motion.z_mm - 540.0).abs() <= 0.5, "{:?}", g.motion);
-    // Two far-apart peaks: the fused spread says so.
-    assert!(g.covariance[(0, 0)].sqrt() > 10.0, "{}", g.covariance[(0, 0)].sqrt());
+    assert!((g.motion.z_mm - 540.0).abs() <= 0.5, "{:?}: {:?}", p.assignment, g.motion);
+    // Far apart the sources conflict: K near (1 − U1)(1 − U2).
+    assert!(g.tz.conflict > 0.4, "{:?}: K {}", p.assignment, g.tz.conflict);
 }
 
 #[test]
@@ -131,4 +184,13 @@ fn on_a_rotation_each_sensor_is_taken_by_its_rotation_model() {
     // Less the rotation model's bias (−2 mm) on a turn, the translation model's (16 mm) else.
     assert!((on_turn.motion.z_mm - 5.0).abs() < 1e-6, "{:?}", on_turn.motion);
     assert!((on_straight.motion.z_mm + 13.0).abs() < 1e-6, "{:?}", on_straight.motion);
+}
+
+#[test]
+fn consonant_evidence_in_total_conflict_is_an_error() {
+    let p = assigned(Assignment::Consonant);
+    let laser = evidence(Source::Laser, 516.0, 0.0, 0.2, 0.0);
+    let vision = evidence(Source::Vision, 900.0, 0.0, 0.1, 0.0);
+    let e = fuse(&[laser, vision], MoveKind::Translation, &p).unwrap_err();
+    assert!(matches!(e, FusionError::Combine(CombineError::TotalConflict { .. })), "{e:?}");
 }
