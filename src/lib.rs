@@ -22,4 +22,5 @@ pub mod notify;
 pub mod planner;
 pub mod record;
 pub mod safety;
+pub mod stats;
 pub mod vision;

@@ -10,6 +10,7 @@
 use dsloc::config::Config;
 use dsloc::experiment::features::texture_sweep;
 use dsloc::experiment::methods::{Method, MethodParams};
+use dsloc::experiment::overlap::overlap_sweep;
 use dsloc::experiment::route::{motion_of, parse_route, LAB_ROUTE};
 use dsloc::experiment::sweep::{SummaryRow, SWEEP_COLUMNS};
 use dsloc::experiment::world::WorldText;
@@ -253,10 +254,7 @@ fn on_many_trials_both_sensors_beat_the_paper_and_the_fusion_beats_each_sensor()
     for level in TEXTURES {
         let paired = paired_errors(&sweep.rows, level);
         let q = |m: usize, k: usize, p: f64| {
-            dsloc::experiment::stats::quantile(
-                &paired.iter().map(|e| e[m][k].abs()).collect::<Vec<_>>(),
-                p,
-            )
+            dsloc::stats::quantile(&paired.iter().map(|e| e[m][k].abs()).collect::<Vec<_>>(), p)
         };
         let (f, t, s) = (2, 0, 1);
         let show = format!(
@@ -279,6 +277,49 @@ fn on_many_trials_both_sensors_beat_the_paper_and_the_fusion_beats_each_sensor()
         assert!(q(f, 0, 0.5) <= q(t, 0, 0.5) + 0.05 && q(f, 0, 0.5) < q(s, 0, 0.5), "{show}");
         if level == 1.0 {
             assert!(q(f, 2, 0.9) < q(t, 2, 0.9), "{show}");
+        }
+    }
+}
+
+/// Medium laser overlap: on the route's 40° turn TrICP on a profile cut to 50–70 % converges
+/// to a wrong match 20–28 mm and 4–5° off with U 0.2, and its model (σ 0.2 mm) outweighs
+/// SIFT's. Without the odometry's arbitration the fusion follows it (seeds 40–45: 1.73 and
+/// 1.39 mm against SIFT's 0.55); with it the fusion beats both sensors on Tz (0.37, 0.45).
+#[test]
+fn at_medium_overlap_the_odometry_outvotes_a_confident_wrong_match() {
+    let config = Config::load(&repo("config/sim.toml")).unwrap();
+    let world = WorldText::read(&config.world_path()).unwrap().world;
+    let moves = parse_route(LAB_ROUTE).unwrap().into_iter().map(motion_of).collect();
+    let template = WalkParams::from_config(&config, moves);
+    let seeds: Vec<u64> = (40..46).collect();
+    let shares = [0.7, 0.5];
+    let estimation = MethodParams { fusion: config.fusion.clone(), safety: config.safety.clone() };
+    assert!(estimation.fusion.disagreement_sigmas > 0.0, "the arbitration is on by default");
+    let mut off = estimation.clone();
+    off.fusion.disagreement_sigmas = 0.0;
+    for (params, arbitrated) in [(&estimation, true), (&off, false)] {
+        let sweep = overlap_sweep(&world, &template, params, &shares, &seeds).unwrap();
+        let summary = sweep.summary();
+        for share in shares {
+            let get =
+                |m: Method| *summary.iter().find(|s| s.level == share && s.method == m).unwrap();
+            let (t, s, f) = (get(Method::Tricp), get(Method::Sift), get(Method::Fusion));
+            let all = format!(
+                "share {share}, arbitrated {arbitrated}: fusion {f:?}\nTrICP {t:?}\nSIFT {s:?}"
+            );
+            println!("{all}");
+            if arbitrated {
+                assert!(
+                    f.robot_abs_tz < s.robot_abs_tz && f.robot_abs_tz < t.robot_abs_tz,
+                    "{all}"
+                );
+                assert!(f.robot_abs_theta < t.robot_abs_theta, "{all}");
+                // On θ SIFT is as good as the fusion here, and the daemon's safety check
+                // refuses a move SIFT alone takes with U 0.8 (0.081 against 0.079° at 0.5).
+                assert!(f.robot_abs_theta < 1.05 * s.robot_abs_theta, "{all}");
+            } else {
+                assert!(f.robot_abs_tz > s.robot_abs_tz, "the case is no longer hard: {all}");
+            }
         }
     }
 }

@@ -6,8 +6,9 @@
 use super::camera_error::CameraCalibError;
 use super::folder::read_folder;
 use super::solve::{solve_camera, CameraSolution};
-use super::stereo::{median, RejectedView};
+use super::stereo::RejectedView;
 use super::target::{detect, Target};
+use crate::stats::median;
 use dsloc_hal::{GrayImage, Intrinsics};
 use opencv::core::{Point2f, Point3f, Size, Vector};
 use std::path::{Path, PathBuf};

@@ -89,8 +89,7 @@ fn white_squares_hold_markers(image: &GrayImage, corners: &[Point2f], cols: usiz
             }
         }
     }
-    let median = |v: &[f64]| super::stereo::median(v);
-    let (m0, m1) = (median(&classes[0]), median(&classes[1]));
+    let (m0, m1) = (crate::stats::median(&classes[0]), crate::stats::median(&classes[1]));
     let (light, separation) =
         if m0 > m1 { (&mut classes[0], m0 - m1) } else { (&mut classes[1], m1 - m0) };
     if light.len() < 4 {

@@ -3,14 +3,8 @@
 use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion, Vector3};
 
 /// The median of `v` (`NaN` when empty).
-fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(f64::total_cmp);
-    let n = v.len();
-    match (v.get(n / 2), n % 2) {
-        (Some(&m), 1) => m,
-        (Some(&hi), _) => v.get(n / 2 - 1).map_or(hi, |lo| (lo + hi) / 2.0),
-        (None, _) => f64::NAN,
-    }
+fn median(v: Vec<f64>) -> f64 {
+    crate::stats::median(&v)
 }
 
 /// Median position per axis; the rotation averaged (normalized quaternion sum) over the

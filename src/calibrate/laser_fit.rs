@@ -65,9 +65,9 @@ pub(crate) fn fit_plane_trimmed(
     let mut fit = fit_plane(points)?;
     let mut keep = vec![true; points.len()];
     for _ in 0..5 {
-        let mut abs: Vec<f64> = points.iter().map(|p| fit.residual(p).abs()).collect();
-        abs.sort_by(f64::total_cmp);
-        let mad = abs.get(abs.len() / 2).copied().unwrap_or(0.0);
+        let abs: Vec<f64> = points.iter().map(|p| fit.residual(p).abs()).collect();
+        // NaN for no points: the floor holds.
+        let mad = crate::stats::median(&abs);
         let limit = (k * 1.4826 * mad).max(floor_mm);
         let next: Vec<bool> = points.iter().map(|p| fit.residual(p).abs() <= limit).collect();
         let kept: Vec<Vector3<f64>> =

@@ -5,6 +5,7 @@ use super::error::StereoCalibError;
 use super::layout::{read_pairs, ImagePair};
 use super::solve::{rodrigues, solve, Solution, Views};
 use super::target::{detect, usable_ids, Pattern, Target};
+use crate::stats::median;
 use dsloc_hal::{Mount, StereoCalibration};
 use opencv::core::Size;
 use std::path::Path;
@@ -253,26 +254,9 @@ fn report(
     }
 }
 
-/// The median of `values` (0 for none).
-pub(super) fn median(values: &[f64]) -> f64 {
-    let mut v = values.to_vec();
-    v.sort_by(f64::total_cmp);
-    match v.len() {
-        0 => 0.0,
-        n if n % 2 == 1 => v[n / 2],
-        n => 0.5 * (v[n / 2 - 1] + v[n / 2]),
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn the_median_of_odd_and_even_counts() {
-        assert_eq!(median(&[3.0, 1.0, 2.0]), 2.0);
-        assert_eq!(median(&[4.0, 1.0, 2.0, 3.0]), 2.5);
-    }
 
     #[test]
     fn square_boards_and_tiny_view_counts_are_refused() {

@@ -209,9 +209,7 @@ fn print_summary(
             String::new()
         }
     );
-    let mut times = tally.times_us.clone();
-    times.sort_by(f64::total_cmp);
-    let median = times.get(times.len() / 2).copied().unwrap_or(f64::NAN);
+    let median = crate::stats::median(&tally.times_us);
     let errors: Vec<String> = tally.errors.iter().map(|(e, n)| format!("{n} × {e}")).collect();
     println!(
         "{} ICP: {} pairs, {} matched, {} failed and took the odometry's motion \

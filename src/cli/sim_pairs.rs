@@ -103,8 +103,7 @@ pub(super) fn run(args: &SimPairsArgs) -> anyhow::Result<()> {
         model = Some((data, t));
     }
     out.finish()?;
-    times.sort_by(f64::total_cmp);
-    let median = times.get(times.len() / 2).copied().unwrap_or(f64::NAN);
+    let median = crate::stats::median(&times);
     println!(
         "{} moves, {pairs} pairs written to {} ({failed} failed, {no_profile} frames without a \
          profile); median {median:.0} µs a pair",

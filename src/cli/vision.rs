@@ -3,6 +3,7 @@
 
 use crate::config::Config;
 use crate::dataset::EurocStereo;
+use crate::stats::{median, quantile};
 use crate::vision::{vision_step, Rectifier, StereoView, VisionParams};
 use anyhow::Context;
 use dsloc_hal::Pose2;
@@ -42,12 +43,6 @@ struct Times {
 
 fn ms(d: Duration) -> f64 {
     d.as_secs_f64() * 1e3
-}
-
-fn median(v: &[f64]) -> f64 {
-    let mut v = v.to_vec();
-    v.sort_by(f64::total_cmp);
-    v.get(v.len() / 2).copied().unwrap_or(f64::NAN)
 }
 
 pub(super) fn run(args: &EurocArgs) -> anyhow::Result<()> {
@@ -163,11 +158,4 @@ pub(super) fn run(args: &EurocArgs) -> anyhow::Result<()> {
         );
     }
     Ok(())
-}
-
-fn quantile(v: &[f64], q: f64) -> f64 {
-    let mut v = v.to_vec();
-    v.sort_by(f64::total_cmp);
-    let i = ((v.len().saturating_sub(1)) as f64 * q).round() as usize;
-    v.get(i).copied().unwrap_or(f64::NAN)
 }

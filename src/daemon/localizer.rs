@@ -5,7 +5,8 @@
 
 use crate::config::Config;
 use crate::fusion::{
-    fuse, gate, Evidence, FusedEstimate, FusionError, FusionParams, Gated, MoveKind, Source,
+    arbitrate, fuse, gate, Evidence, FusedEstimate, FusionError, FusionParams, Gated, MoveKind,
+    Source,
 };
 use crate::laser::tricp::ModelTree;
 use crate::laser::{laser_step, LaserEvidence, LaserFailure, LaserParams, Profile};
@@ -301,8 +302,8 @@ pub struct StepEvidence {
     pub vision_gated: Option<Gated>,
 }
 
-/// Each sensor's estimate with U < 1 that passes the gate around the odometry, and the
-/// odometry itself when it takes part.
+/// Each sensor's estimate with U < 1 that passes the gate around the odometry and, when the
+/// two disagree, the odometry's arbitration; and the odometry itself when it takes part.
 pub fn step_evidence(
     laser: &LaserEvidence,
     vision: &VisionEvidence,
@@ -328,6 +329,17 @@ pub fn gated_evidence(
             Ok(()) => out.evidence.push(Evidence { source, motion, uncertainty }),
             Err(g) if source == Source::Laser => out.laser_gated = Some(g),
             Err(g) => out.vision_gated = Some(g),
+        }
+    }
+    let outvoted = match out.evidence.as_slice() {
+        [l, v] => arbitrate(l, v, &odometry, params),
+        _ => None,
+    };
+    if let Some((source, why)) = outvoted {
+        out.evidence.retain(|e| e.source != source);
+        match source {
+            Source::Laser => out.laser_gated = Some(why),
+            _ => out.vision_gated = Some(why),
         }
     }
     if params.odometry.enabled {

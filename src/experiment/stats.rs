@@ -11,17 +11,6 @@ pub fn step_error(estimate: &Pose2, truth: &Pose2) -> [f64; 3] {
     [estimate.z_mm - truth.z_mm, estimate.y_mm - truth.y_mm, dtheta]
 }
 
-/// The `q` quantile (nearest rank) of `v`; NaN when empty.
-pub fn quantile(v: &[f64], q: f64) -> f64 {
-    if v.is_empty() {
-        return f64::NAN;
-    }
-    let mut v = v.to_vec();
-    v.sort_by(f64::total_cmp);
-    let at = ((v.len() - 1) as f64 * q.clamp(0.0, 1.0)).round() as usize;
-    v[at.min(v.len() - 1)]
-}
-
 /// Mean and sample standard deviation; NaN where undefined (no value; one value's σ).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct MeanSd {
@@ -76,9 +65,6 @@ mod tests {
 
     #[test]
     fn statistics_of_small_samples() {
-        assert!(quantile(&[], 0.5).is_nan());
-        assert_eq!(quantile(&[3.0, 1.0, 2.0], 0.5), 2.0);
-        assert_eq!(quantile(&[3.0, 1.0, 2.0], 1.0), 3.0);
         let m = MeanSd::of(&[1.0, 3.0]);
         assert_eq!((m.mean, m.n), (2.0, 2));
         assert!((m.sd - 2f64.sqrt()).abs() < 1e-12);

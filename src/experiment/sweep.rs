@@ -5,9 +5,10 @@
 
 use super::methods::{estimate, Method, MethodEstimate, MethodParams};
 use super::plot::{Figure, PlotPanel, PlotPoint, Series};
-use super::stats::{quantile, step_error, MeanSd};
+use super::stats::{step_error, MeanSd};
 use super::table::{cell, Table};
 use super::walk::{LaserOutcome, StepRecord};
+use crate::stats::quantile;
 use dsloc_hal::Pose2;
 
 /// One method's result on one move.

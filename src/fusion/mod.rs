@@ -8,7 +8,7 @@ mod gate;
 pub mod params;
 
 pub use fuse::{fuse, Decision, Evidence, FusedEstimate, FusionError, Source};
-pub use gate::{gate, Gated};
+pub use gate::{arbitrate, gate, Gated};
 pub use params::{
     Assignment, ErrorModel, FusionMode, FusionParams, MoveKind, OdometrySource, SensorModel,
 };

@@ -2,6 +2,7 @@
 //! candidate grid (Step 2) and the mode.
 
 use super::Source;
+use crate::stats::median;
 use dsloc_hal::problems::Problems;
 use dsloc_hal::Pose2;
 use serde::{Deserialize, Serialize};
@@ -33,17 +34,6 @@ impl MoveKind {
 
 /// σ of a Gaussian over its median absolute deviation.
 const MAD_TO_SIGMA: f64 = 1.4826;
-
-/// The median of finite values (at least one).
-fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(f64::total_cmp);
-    let n = v.len();
-    if n % 2 == 1 {
-        v[n / 2]
-    } else {
-        0.5 * (v[n / 2 - 1] + v[n / 2])
-    }
-}
 
 /// A Gaussian model of a sensor's error on one axis: estimate − truth ~ N(mean, sigma).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -77,8 +67,9 @@ impl ErrorModel {
         if finite.len() < 2 {
             return None;
         }
-        let centre = median(finite.clone());
-        let spread = median(finite.iter().map(|e| (e - centre).abs()).collect());
+        let centre = median(&finite);
+        let deviations: Vec<f64> = finite.iter().map(|e| (e - centre).abs()).collect();
+        let spread = median(&deviations);
         Some(ErrorModel { mean: centre, sigma: (MAD_TO_SIGMA * spread).max(min_sigma) })
     }
 
@@ -165,6 +156,9 @@ pub struct FusionParams {
     /// An estimate farther than this many σ of the odometry's error model from the move's
     /// odometry, on any axis, is taken for a false match and left out (0: no gate).
     pub gate_sigmas: f64,
+    /// Two sensors' estimates farther apart than this many σ of their models combined, on
+    /// any axis, cannot both be right: the one farther from the odometry is left out (0: off).
+    pub disagreement_sigmas: f64,
     /// TrICP's error model (paper, Step 3: Tz μ 16 mm σ 6 mm, θ μ 0.2° σ 2°).
     pub laser: SensorModel,
     /// SIFT's error model (paper, Step 4: Tz μ 7 mm σ 10 mm, θ μ 0.1° σ 1.7°).
@@ -189,6 +183,7 @@ impl Default for FusionParams {
             margin_sigmas: 3.0,
             max_joint_candidates: 100_000,
             gate_sigmas: 5.0,
+            disagreement_sigmas: 5.0,
             laser: SensorModel {
                 tz_mm: ErrorModel::new(16.0, 6.0),
                 ty_mm: ErrorModel::new(0.0, 6.0),
@@ -234,6 +229,9 @@ impl FusionParams {
         p.check("max_joint_candidates", self.max_joint_candidates >= 8, "must be >= 8");
         let g = self.gate_sigmas;
         p.check("gate_sigmas", g == 0.0 || (g.is_finite() && g >= 2.0), "must be 0 (off) or >= 2");
+        let d = self.disagreement_sigmas;
+        let ok = d == 0.0 || (d.is_finite() && d >= 2.0);
+        p.check("disagreement_sigmas", ok, "must be 0 (off) or >= 2");
         self.laser.check(&mut p, "laser");
         self.vision.check(&mut p, "vision");
         if let Some(m) = &self.laser_on_rotation {

@@ -70,5 +70,5 @@ pub fn substitute(text: &str, key: &str, f: impl Fn(f64) -> f64) -> String {
 
 /// The `q` quantile (nearest rank) of `v`; NaN when empty.
 pub fn quantile(v: &[f64], q: f64) -> f64 {
-    dsloc::experiment::stats::quantile(v, q)
+    dsloc::stats::quantile(v, q)
 }
