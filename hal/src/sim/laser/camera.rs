@@ -1,0 +1,64 @@
+//! The simulated laser camera device: a capture renders the world from the true pose.
+
+use super::{render_laser, LaserSimParams, SimCameraFaults};
+use crate::camera::LaserLineCamera;
+use crate::error::CameraError;
+use crate::frame::{FrameMeta, LaserFrame};
+use crate::geometry::LaserCameraCalibration;
+use crate::sim::truth::GroundTruth;
+use crate::sim::world::World;
+use std::sync::Arc;
+
+/// The simulated laser camera: renders the world from the true pose at each capture.
+#[derive(Debug)]
+pub struct SimLaserCamera {
+    world: Arc<World>,
+    calib: LaserCameraCalibration,
+    params: LaserSimParams,
+    truth: GroundTruth,
+    seq: u64,
+    faults: SimCameraFaults,
+}
+
+impl SimLaserCamera {
+    /// A camera seeing `world` from wherever `truth` says the robot is. Fails with
+    /// [`CameraError::Unsupported`] on invalid parameters or an unusable calibration.
+    pub fn new(
+        world: Arc<World>,
+        calib: LaserCameraCalibration,
+        params: LaserSimParams,
+        truth: GroundTruth,
+    ) -> Result<Self, CameraError> {
+        let mut problems = params.validate("");
+        problems.extend(calib.intrinsics.problems("intrinsics"));
+        if calib.laser_plane.normalized().is_none() {
+            problems.push(("laser_plane.normal".into(), "must be a non-zero vector".into()));
+        }
+        if !problems.is_empty() {
+            let reason = crate::problems::joined(&problems);
+            return Err(CameraError::Unsupported { device: "sim:laser".into(), reason });
+        }
+        Ok(SimLaserCamera { world, calib, params, truth, seq: 0, faults: SimCameraFaults::new() })
+    }
+
+    /// This camera's fault injection (a shared handle: keep it, then move the camera away).
+    pub fn faults(&self) -> SimCameraFaults {
+        self.faults.clone()
+    }
+}
+
+impl LaserLineCamera for SimLaserCamera {
+    fn name(&self) -> &str {
+        "sim:laser"
+    }
+
+    fn capture(&mut self) -> Result<LaserFrame, CameraError> {
+        let pose = self.truth.get();
+        let meta = FrameMeta { seq: self.seq, stamp: crate::clock::now() };
+        self.faults.before_capture(self.name())?;
+        let (laser_on, laser_off) =
+            render_laser(&self.world, &self.calib, &self.params, &pose, self.seq);
+        self.seq += 1;
+        Ok(LaserFrame { meta, laser_on, laser_off })
+    }
+}
