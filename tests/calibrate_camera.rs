@@ -5,6 +5,10 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // tests fail by panicking
 
+#[path = "support/calibration.rs"]
+mod calibration_support;
+
+use calibration_support::{base_config_path, base_config_table, load_config_table, merge_fragment};
 use dsloc::calibrate::folder::FolderError;
 use dsloc::calibrate::{
     calibrate_camera_dir, calibration_exposure, camera_fragment, default_board_poses,
@@ -25,10 +29,7 @@ fn board(square_mm: f64, marker_mm: Option<f64>) -> BoardSpec {
 }
 
 fn temp_dir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("dsloc-camera-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
+    calibration_support::temp_dir("camera", name)
 }
 
 /// The laser camera's laser-off/on views of the default laser poses, written once.
@@ -94,14 +95,12 @@ fn recovers_the_laser_cameras_intrinsics_from_its_laser_off_views() {
 fn the_fragment_loads_as_the_laser_cameras_intrinsics() {
     let report = calibrate_camera_dir(&laser_dir().join("off"), &laser_params()).unwrap();
     let text = camera_fragment(&report, CalibratedCamera::Laser, "off").unwrap();
-    let frag: toml::Table = toml::from_str(&text).unwrap();
-    let base = Path::new(env!("CARGO_MANIFEST_DIR")).join("config/dsloc.toml");
-    let mut config: toml::Table = toml::from_str(&std::fs::read_to_string(&base).unwrap()).unwrap();
-    config["calibration"]["laser"]["intrinsics"] =
-        frag["calibration"]["laser"]["intrinsics"].clone();
-    let loaded = Config::from_toml_str(&toml::to_string(&config).unwrap(), &base).unwrap();
+    let mut config = base_config_table();
+    merge_fragment(&mut config, &text, &["calibration", "laser", "intrinsics"]);
+    let loaded = load_config_table(&config);
     assert_eq!(loaded.calibration.laser.intrinsics, report.intrinsics);
     // Or, as written, through the configuration's `include`.
+    let base = base_config_path();
     let dir = temp_dir("include");
     std::fs::write(dir.join("laser-intrinsics.toml"), &text).unwrap();
     let world = base.parent().unwrap().join("worlds/lab.toml");

@@ -4,6 +4,9 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // tests fail by panicking
 
+#[path = "support/calibration.rs"]
+mod calibration_support;
+
 use dsloc::calibrate::{
     calibrate_stereo_dir, default_board_poses, detect, render_board_views, write_pairs, BoardPose,
     Dictionary, Pattern, StereoCalibError, StereoCalibParams, Target,
@@ -46,10 +49,7 @@ fn views() -> &'static [(GrayImage, GrayImage)] {
 }
 
 fn temp_dir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("dsloc-charuco-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
+    calibration_support::temp_dir("charuco", name)
 }
 
 #[test]

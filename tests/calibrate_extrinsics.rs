@@ -5,6 +5,10 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // tests fail by panicking
 
+#[path = "support/calibration.rs"]
+mod calibration_support;
+
+use calibration_support::{base_config_table, dsloc, load_config_table, merge_fragment};
 use dsloc::calibrate::simulate::BoardPose;
 use dsloc::calibrate::{
     calibrate_extrinsics_dir, calibration_exposure, extrinsics_fragment, render_board_views,
@@ -12,7 +16,6 @@ use dsloc::calibrate::{
     ExtrinsicsParams, ExtrinsicsReport,
 };
 use dsloc::calibrate::{Dictionary, Pattern};
-use dsloc::config::Config;
 use dsloc_hal::sim::board::BoardSpec;
 use dsloc_hal::sim::laser::LaserSimParams;
 use dsloc_hal::sim::stereo::StereoSimParams;
@@ -40,10 +43,7 @@ fn board(square_mm: f64) -> BoardSpec {
 }
 
 fn temp_dir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("dsloc-extr-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
+    calibration_support::temp_dir("extr", name)
 }
 
 /// Stereo pairs of the unmoved board (noise differs between them), written once.
@@ -132,11 +132,9 @@ fn the_fragment_loads_as_the_configurations_mount() {
     let camera = ExtrinsicsCamera::Laser;
     let report = calibrate_extrinsics_dir(laser_dir(), camera, &params(camera)).unwrap();
     let text = extrinsics_fragment(&report, camera, "views").unwrap();
-    let frag: toml::Table = toml::from_str(&text).unwrap();
-    let base = Path::new(env!("CARGO_MANIFEST_DIR")).join("config/dsloc.toml");
-    let mut config: toml::Table = toml::from_str(&std::fs::read_to_string(&base).unwrap()).unwrap();
-    config["calibration"]["laser"]["mount"] = frag["calibration"]["laser"]["mount"].clone();
-    let loaded = Config::from_toml_str(&toml::to_string(&config).unwrap(), &base).unwrap();
+    let mut config = base_config_table();
+    merge_fragment(&mut config, &text, &["calibration", "laser", "mount"]);
+    let loaded = load_config_table(&config);
     let (mm, deg) = mount_error(&loaded.calibration.laser.mount, &report.mount);
     assert!(mm < 1e-2 && deg < 1e-5, "{mm} {deg}");
 
@@ -147,10 +145,8 @@ fn the_fragment_loads_as_the_configurations_mount() {
     )
     .unwrap();
     let text = extrinsics_fragment(&report, ExtrinsicsCamera::Left, "views").unwrap();
-    let frag: toml::Table = toml::from_str(&text).unwrap();
-    config["calibration"]["stereo"]["left_mount"] =
-        frag["calibration"]["stereo"]["left_mount"].clone();
-    let loaded = Config::from_toml_str(&toml::to_string(&config).unwrap(), &base).unwrap();
+    merge_fragment(&mut config, &text, &["calibration", "stereo", "left_mount"]);
+    let loaded = load_config_table(&config);
     let (mm, deg) = mount_error(&loaded.calibration.stereo.left_mount, &report.mount);
     assert!(mm < 1e-2 && deg < 1e-5, "{mm} {deg}");
 }
@@ -191,14 +187,6 @@ fn a_symmetric_board_is_refused() {
     p.cols = 8;
     let err = calibrate_extrinsics_dir(left_dir(), camera, &p).unwrap_err();
     assert!(err.to_string().contains("8x6"), "{err}");
-}
-
-fn dsloc(args: &[&str]) -> std::process::Output {
-    std::process::Command::new(env!("CARGO_BIN_EXE_dsloc"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .unwrap()
 }
 
 #[test]

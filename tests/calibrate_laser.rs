@@ -4,6 +4,10 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // tests fail by panicking
 
+#[path = "support/calibration.rs"]
+mod calibration_support;
+
+use calibration_support::{base_config_table, dsloc, load_config_table, merge_fragment};
 use dsloc::calibrate::folder::FolderError;
 use dsloc::calibrate::simulate::BoardPose;
 use dsloc::calibrate::{
@@ -52,10 +56,7 @@ fn views() -> &'static [(GrayImage, GrayImage)] {
 }
 
 fn temp_dir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("dsloc-laser-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
+    calibration_support::temp_dir("laser", name)
 }
 
 fn write_views(name: &str, views: &[(GrayImage, GrayImage)]) -> PathBuf {
@@ -107,12 +108,9 @@ fn recovers_the_laser_plane_from_simulated_board_views() {
 fn the_fragment_loads_as_the_configurations_laser_plane() {
     let report = calibrate(&write_views("fragment", views())).unwrap();
     let text = laser_fragment(&report, "views").unwrap();
-    let frag: toml::Table = toml::from_str(&text).unwrap();
-    let base = Path::new(env!("CARGO_MANIFEST_DIR")).join("config/dsloc.toml");
-    let mut config: toml::Table = toml::from_str(&std::fs::read_to_string(&base).unwrap()).unwrap();
-    config["calibration"]["laser"]["laser_plane"] =
-        frag["calibration"]["laser"]["laser_plane"].clone();
-    let loaded = Config::from_toml_str(&toml::to_string(&config).unwrap(), &base).unwrap();
+    let mut config = base_config_table();
+    merge_fragment(&mut config, &text, &["calibration", "laser", "laser_plane"]);
+    let loaded = load_config_table(&config);
     assert_eq!(loaded.calibration.laser.laser_plane, report.plane);
     let (angle, dist) = plane_error(&loaded.calibration.laser.laser_plane, &truth().laser_plane);
     assert!(angle < NORMAL_DEG_TOL && dist < DISTANCE_MM_TOL, "{angle}° {dist} mm");
@@ -217,14 +215,6 @@ fn a_missing_directory_or_partner_or_unreadable_file_is_named() {
 
     let e = calibrate(&temp_dir("empty")).unwrap_err();
     assert!(e.to_string().contains("off"), "{e}");
-}
-
-fn dsloc(args: &[&str]) -> std::process::Output {
-    std::process::Command::new(env!("CARGO_BIN_EXE_dsloc"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .unwrap()
 }
 
 #[test]

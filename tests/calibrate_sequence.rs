@@ -7,12 +7,15 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // tests fail by panicking
 
+#[path = "support/calibration.rs"]
+mod calibration_support;
+
+use calibration_support::{base_config_table, dsloc, load_config_table, merge_fragment};
 use dsloc::calibrate::{
     calibrate_sequence_dir, calibration_exposure, default_sequence_board, default_sequence_moves,
     render_sequence, sequence_fragment, write_sequence, ExtrinsicsCamera, SequenceError,
     SequenceParams, SequenceReport, SequenceSimCamera, SequenceSimParams, POSES_FILE,
 };
-use dsloc::config::Config;
 use dsloc_hal::sim::laser::LaserSimParams;
 use dsloc_hal::sim::stereo::StereoSimParams;
 use dsloc_hal::{Mount, Move};
@@ -34,10 +37,7 @@ const NOISY_ANGLE_DEG_TOL: f64 = 1.2;
 const IMAGES: usize = 7;
 
 fn temp_dir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("dsloc-seq-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
+    calibration_support::temp_dir("seq", name)
 }
 
 fn sim_params(camera: ExtrinsicsCamera, moves: Vec<Move>, noise: (f64, f64)) -> SequenceSimParams {
@@ -68,14 +68,16 @@ fn render(name: &str, camera: &SequenceSimCamera, params: &SequenceSimParams) ->
     dir
 }
 
-/// The default rig's left camera, exact odometry; written once.
+/// The default rig's left camera through `moves`, exact odometry, written to `name`.
+fn render_left(name: &str, moves: Vec<Move>) -> PathBuf {
+    let camera = left_camera(dsloc_hal::sim::default_rig().stereo.left_mount);
+    render(name, &camera, &sim_params(ExtrinsicsCamera::Left, moves, (0.0, 0.0)))
+}
+
+/// The default rig's left camera through the default moves, exact odometry; written once.
 fn left_dir() -> &'static Path {
     static DIR: OnceLock<PathBuf> = OnceLock::new();
-    DIR.get_or_init(|| {
-        let camera = left_camera(dsloc_hal::sim::default_rig().stereo.left_mount);
-        let params = sim_params(ExtrinsicsCamera::Left, default_sequence_moves(), (0.0, 0.0));
-        render("left", &camera, &params)
-    })
+    DIR.get_or_init(|| render_left("left", default_sequence_moves()))
 }
 
 fn params(camera: ExtrinsicsCamera, truth: &Mount) -> SequenceParams {
@@ -96,6 +98,12 @@ fn mount_error(a: &Mount, b: &Mount) -> (f64, f64) {
     (mm, deg.to_degrees())
 }
 
+/// The default rig's left camera calibrated on `dir` with the default parameters.
+fn calibrate_left(dir: &Path) -> Result<SequenceReport, SequenceError> {
+    let truth = dsloc_hal::sim::default_rig().stereo.left_mount;
+    calibrate_sequence_dir(dir, ExtrinsicsCamera::Left, &params(ExtrinsicsCamera::Left, &truth))
+}
+
 fn check(report: &SequenceReport, truth: &Mount, what: &str, tol: (f64, f64)) {
     let (mm, deg) = mount_error(&report.mount, truth);
     let (cmm, cdeg) = mount_error(&report.closed_form, truth);
@@ -111,12 +119,7 @@ fn check(report: &SequenceReport, truth: &Mount, what: &str, tol: (f64, f64)) {
 #[test]
 fn the_left_cameras_mount_is_recovered() {
     let truth = dsloc_hal::sim::default_rig().stereo.left_mount;
-    let report = calibrate_sequence_dir(
-        left_dir(),
-        ExtrinsicsCamera::Left,
-        &params(ExtrinsicsCamera::Left, &truth),
-    )
-    .unwrap();
+    let report = calibrate_left(left_dir()).unwrap();
     check(&report, &truth, "left", (POSITION_MM_TOL, ANGLE_DEG_TOL));
     assert!(report.views.iter().all(|v| v.rms_px < 0.5), "{:?}", report.views);
 }
@@ -171,18 +174,7 @@ fn noisy_odometry_stays_within_the_looser_tolerance() {
 fn turns_without_a_straight_move_are_refused() {
     let r = |deg: f64| Move::Rotate { rad: deg.to_radians() };
     let moves = vec![r(15.0), r(-30.0), r(15.0), r(10.0), r(-20.0)];
-    let truth = dsloc_hal::sim::default_rig().stereo.left_mount;
-    let dir = render(
-        "turns",
-        &left_camera(truth),
-        &sim_params(ExtrinsicsCamera::Left, moves, (0.0, 0.0)),
-    );
-    let err = calibrate_sequence_dir(
-        &dir,
-        ExtrinsicsCamera::Left,
-        &params(ExtrinsicsCamera::Left, &truth),
-    )
-    .unwrap_err();
+    let err = calibrate_left(&render_left("turns", moves)).unwrap_err();
     assert!(matches!(err, SequenceError::NoStraightMove { .. }), "{err}");
     assert!(err.to_string().contains("straight forward move"), "{err}");
 }
@@ -194,18 +186,7 @@ fn a_straight_move_without_turns_is_refused() {
         Move::Translate { mm: 150.0 },
         Move::Translate { mm: 100.0 },
     ];
-    let truth = dsloc_hal::sim::default_rig().stereo.left_mount;
-    let dir = render(
-        "straight",
-        &left_camera(truth),
-        &sim_params(ExtrinsicsCamera::Left, moves, (0.0, 0.0)),
-    );
-    let err = calibrate_sequence_dir(
-        &dir,
-        ExtrinsicsCamera::Left,
-        &params(ExtrinsicsCamera::Left, &truth),
-    )
-    .unwrap_err();
+    let err = calibrate_left(&render_left("straight", moves)).unwrap_err();
     assert!(matches!(err, SequenceError::NoTurns { .. }), "{err}");
 }
 
@@ -227,17 +208,11 @@ fn original_poses() -> String {
     std::fs::read_to_string(left_dir().join(POSES_FILE)).unwrap()
 }
 
-fn run_left(dir: &Path) -> SequenceError {
-    let truth = dsloc_hal::sim::default_rig().stereo.left_mount;
-    calibrate_sequence_dir(dir, ExtrinsicsCamera::Left, &params(ExtrinsicsCamera::Left, &truth))
-        .unwrap_err()
-}
-
 #[test]
 fn a_malformed_poses_line_is_named_by_file_and_line() {
     let text = original_poses().replacen("002.png,", "002.png,12;", 1);
     let dir = with_poses("badline", Some(&text));
-    let err = run_left(&dir);
+    let err = calibrate_left(&dir).unwrap_err();
     assert!(matches!(err, SequenceError::PosesLine { line: 4, .. }), "{err}");
     let want = format!("{}:4: z_mm", dir.join(POSES_FILE).display());
     assert!(err.to_string().contains(&want), "{err}");
@@ -251,7 +226,7 @@ fn an_image_without_a_pose_is_named() {
         .map(|l| format!("{l}\n"))
         .collect();
     let dir = with_poses("nopose", Some(&text));
-    let err = run_left(&dir);
+    let err = calibrate_left(&dir).unwrap_err();
     assert!(matches!(err, SequenceError::ImageWithoutPose { .. }), "{err}");
     assert!(err.to_string().contains(&dir.join("left/003.png").display().to_string()), "{err}");
 }
@@ -260,12 +235,12 @@ fn an_image_without_a_pose_is_named() {
 fn a_pose_without_an_image_and_a_missing_poses_file_are_named() {
     let text = format!("{}999.png,0,0,0\n", original_poses());
     let dir = with_poses("noimage", Some(&text));
-    let err = run_left(&dir);
+    let err = calibrate_left(&dir).unwrap_err();
     assert!(matches!(err, SequenceError::PoseWithoutImage { line: 9, .. }), "{err}");
     assert!(err.to_string().contains("999.png"), "{err}");
 
     let dir = with_poses("nofile", None);
-    let err = run_left(&dir);
+    let err = calibrate_left(&dir).unwrap_err();
     assert!(matches!(err, SequenceError::MissingPoses { .. }), "{err}");
     assert!(err.to_string().contains(&dir.join(POSES_FILE).display().to_string()), "{err}");
 }
@@ -282,31 +257,14 @@ fn too_few_images_are_an_error_with_the_counts() {
 
 #[test]
 fn the_fragment_loads_as_the_configurations_mount() {
-    let truth = dsloc_hal::sim::default_rig().stereo.left_mount;
-    let report = calibrate_sequence_dir(
-        left_dir(),
-        ExtrinsicsCamera::Left,
-        &params(ExtrinsicsCamera::Left, &truth),
-    )
-    .unwrap();
+    let report = calibrate_left(left_dir()).unwrap();
     let text = sequence_fragment(&report, ExtrinsicsCamera::Left, "views").unwrap();
     assert!(text.contains("not observable"), "{text}");
-    let frag: toml::Table = toml::from_str(&text).unwrap();
-    let base = Path::new(env!("CARGO_MANIFEST_DIR")).join("config/dsloc.toml");
-    let mut config: toml::Table = toml::from_str(&std::fs::read_to_string(&base).unwrap()).unwrap();
-    config["calibration"]["stereo"]["left_mount"] =
-        frag["calibration"]["stereo"]["left_mount"].clone();
-    let loaded = Config::from_toml_str(&toml::to_string(&config).unwrap(), &base).unwrap();
+    let mut config = base_config_table();
+    merge_fragment(&mut config, &text, &["calibration", "stereo", "left_mount"]);
+    let loaded = load_config_table(&config);
     let (mm, deg) = mount_error(&loaded.calibration.stereo.left_mount, &report.mount);
     assert!(mm < 1e-2 && deg < 1e-5, "{mm} {deg}");
-}
-
-fn dsloc(args: &[&str]) -> std::process::Output {
-    std::process::Command::new(env!("CARGO_BIN_EXE_dsloc"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .unwrap()
 }
 
 #[test]

@@ -4,13 +4,16 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // tests fail by panicking
 
+#[path = "support/calibration.rs"]
+mod calibration_support;
+
+use calibration_support::{base_config_table, dsloc, load_config_table, merge_fragment};
 use dsloc::calibrate::corners::find_corners;
 use dsloc::calibrate::folder::FolderError;
 use dsloc::calibrate::{
     calibrate_stereo_dir, default_board_poses, fragment, render_board_views, write_pairs,
     StereoCalibError, StereoCalibParams, StereoCalibReport,
 };
-use dsloc::config::Config;
 use dsloc_hal::sim::board::BoardSpec;
 use dsloc_hal::sim::stereo::StereoSimParams;
 use dsloc_hal::{GrayImage, Intrinsics, StereoCalibration};
@@ -70,10 +73,7 @@ fn views() -> &'static [(GrayImage, GrayImage)] {
 }
 
 fn temp_dir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("dsloc-calib-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
+    calibration_support::temp_dir("calib", name)
 }
 
 fn params() -> StereoCalibParams {
@@ -201,14 +201,11 @@ fn the_fragment_loads_as_the_configurations_stereo_calibration() {
     let dir = write_views("fragment", views());
     let report = calibrate(&dir).unwrap();
     let text = fragment(&report, &dir.display().to_string()).unwrap();
-    let frag: toml::Table = toml::from_str(&text).unwrap();
-    let base = Path::new(env!("CARGO_MANIFEST_DIR")).join("config/dsloc.toml");
-    let mut config: toml::Table = toml::from_str(&std::fs::read_to_string(&base).unwrap()).unwrap();
+    let mut config = base_config_table();
     // Real cameras: the simulator would insist on a rectified pair.
     config["devices"]["backend"] = toml::Value::String("linux".into());
-    config["calibration"]["stereo"] = frag["calibration"]["stereo"].clone();
-    let merged = toml::to_string(&config).unwrap();
-    let loaded = Config::from_toml_str(&merged, &base).unwrap();
+    merge_fragment(&mut config, &text, &["calibration", "stereo"]);
+    let loaded = load_config_table(&config);
     assert_eq!(loaded.calibration.stereo, report.calibration);
 }
 
@@ -287,14 +284,6 @@ fn a_missing_directory_or_partner_or_unreadable_file_is_named() {
     let empty = temp_dir("empty");
     let e = calibrate(&empty).unwrap_err();
     assert!(e.to_string().contains("left"), "{e}");
-}
-
-fn dsloc(args: &[&str]) -> std::process::Output {
-    std::process::Command::new(env!("CARGO_BIN_EXE_dsloc"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .unwrap()
 }
 
 #[test]

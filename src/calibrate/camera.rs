@@ -4,11 +4,11 @@
 //! rejected, one round of outlier rejection on the per-view errors.
 
 use super::camera_error::CameraCalibError;
-use super::folder::read_folder;
+use super::folder::{first_image, read_folder};
+use super::outliers::{kept, solve_without_outliers, OutlierRule};
 use super::solve::{solve_camera, CameraSolution};
 use super::stereo::RejectedView;
 use super::target::{detect, Target};
-use crate::stats::median;
 use dsloc_hal::{GrayImage, Intrinsics};
 use opencv::core::{Point2f, Point3f, Size, Vector};
 use std::path::{Path, PathBuf};
@@ -103,13 +103,7 @@ pub fn calibrate_camera(
 ) -> Result<CameraCalibReport, CameraCalibError> {
     params.check()?;
     let target = &params.target;
-    let Some((_, _, first)) = images.first() else {
-        return Err(super::folder::FolderError::NoImages {
-            dir: dir.to_path_buf(),
-            layout: LAYOUT,
-        }
-        .into());
-    };
+    let (_, _, first) = first_image(images, dir, LAYOUT)?;
     let size = Size::new(first.width() as i32, first.height() as i32);
     let (mut found, mut rejected) = (Vec::new(), Vec::new());
     for (name, path, image) in images {
@@ -134,29 +128,21 @@ pub fn calibrate_camera(
         min: params.min_views,
         rejected,
     };
-    if found.len() < params.min_views {
-        return Err(too_few(found.len(), rejected.len()));
-    }
-    let mut keep = vec![true; found.len()];
-    let mut solution = solve_kept(&found, &keep, size)?;
-    let limit =
-        (params.outlier_factor * median(&solution.per_view_px)).max(params.outlier_floor_px);
-    for ((k, e), (name, ..)) in keep.iter_mut().zip(&solution.per_view_px).zip(&found) {
-        if *e > limit {
-            *k = false;
-            let reason = format!("outlier: RMS error {e:.3} px above {limit:.3} px");
-            rejected.push(RejectedView { name: name.clone(), reason });
-        }
-    }
-    if keep.iter().any(|k| !k) {
-        let usable = keep.iter().filter(|&&k| k).count();
-        if usable < params.min_views {
-            return Err(too_few(usable, rejected.len()));
-        }
-        solution = solve_kept(&found, &keep, size)?;
-    }
-    let kept = found.iter().zip(&keep).filter(|(_, &k)| k).map(|(f, _)| f);
-    let views = kept
+    let rule = OutlierRule {
+        factor: params.outlier_factor,
+        floor: params.outlier_floor_px,
+        min_views: params.min_views,
+    };
+    let names: Vec<&str> = found.iter().map(|(name, ..)| name.as_str()).collect();
+    let (solution, keep) = solve_without_outliers(
+        &names,
+        &rule,
+        |keep| solve_kept(&found, keep, size),
+        |s| s.per_view_px.clone(),
+        too_few,
+        &mut rejected,
+    )?;
+    let views = kept(&found, &keep)
         .zip(&solution.per_view_px)
         .map(|((name, _, points), &rms_px)| CameraViewError {
             name: name.clone(),
@@ -181,7 +167,7 @@ fn solve_kept(
     size: Size,
 ) -> Result<CameraSolution, CameraCalibError> {
     let (mut object, mut image) = (Vector::new(), Vector::new());
-    for ((_, o, i), _) in found.iter().zip(keep).filter(|(_, &k)| k) {
+    for (_, o, i) in kept(found, keep) {
         object.push(o.clone());
         image.push(i.clone());
     }

@@ -177,6 +177,14 @@ pub fn read_camera_images(
         .collect()
 }
 
+/// Why the image at `path` is left out when its board's corners reproject `rms_px` (RMS):
+/// `None` when that is at most `max_rms_px` (a NaN error is not).
+pub(super) fn reprojection_problem(path: &Path, rms_px: f64, max_rms_px: f64) -> Option<String> {
+    (rms_px.is_nan() || rms_px > max_rms_px).then(|| {
+        format!("corners of {} reproject {rms_px:.3} px RMS (at most {max_rms_px})", path.display())
+    })
+}
+
 /// Calibrate `camera`'s mount from the images in its folder of `dir`.
 pub fn calibrate_extrinsics_dir(
     dir: &Path,
@@ -215,15 +223,8 @@ pub fn calibrate_extrinsics(
         };
         found += 1;
         let (camera_from_board, rms_px) = camera_from_points(&board, &corners, k)?;
-        if rms_px.is_nan() || rms_px > params.max_rms_px {
-            rejected.push(RejectedImage {
-                name: name.clone(),
-                reason: format!(
-                    "corners of {} reproject {rms_px:.3} px RMS (at most {})",
-                    path.display(),
-                    params.max_rms_px
-                ),
-            });
+        if let Some(reason) = reprojection_problem(path, rms_px, params.max_rms_px) {
+            rejected.push(RejectedImage { name: name.clone(), reason });
             continue;
         }
         estimates.push((name.clone(), rms_px, robot_from_board * camera_from_board.inverse()));

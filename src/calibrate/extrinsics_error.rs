@@ -58,9 +58,4 @@ pub enum ExtrinsicsError {
     },
 }
 
-/// A mapper from an OpenCV error to [`ExtrinsicsError::OpenCv`] for `operation`.
-pub(crate) fn cv(operation: &'static str) -> impl Fn(opencv::Error) -> ExtrinsicsError {
-    move |e| ExtrinsicsError::OpenCv { operation, message: e.message }
-}
-
 super::error::from_detection_error!(ExtrinsicsError);

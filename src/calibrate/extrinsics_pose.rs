@@ -1,13 +1,13 @@
 //! The geometry of `dsloc calibrate extrinsics`: the measured board pose, the board's pose in
 //! the camera from its corners (PnP), and a camera-to-robot transform as a [`Mount`].
 
-use super::extrinsics_error::{cv, ExtrinsicsError};
+use super::extrinsics_error::ExtrinsicsError;
 use super::simulate::BoardPose;
+use super::solve::solve_pnp;
 use super::target::{detect, Pattern, Target};
 use dsloc_hal::{GrayImage, Intrinsics, Mount};
 use nalgebra::{Isometry3, Matrix3, Rotation3, Translation3, UnitQuaternion, Vector3};
-use opencv::core::{Mat, Point2f, Point3f, Vector};
-use opencv::prelude::*;
+use opencv::core::{Point2f, Point3f, Vector};
 
 /// `z,y,up,yaw,pitch,roll` (mm, degrees; the world format's board pose) as a [`BoardPose`].
 pub fn parse_board_pose(text: &str) -> Result<BoardPose, ExtrinsicsError> {
@@ -117,8 +117,9 @@ pub(crate) fn orient_corners(
     c
 }
 
-/// The board's inner corners in the board frame (origin at the grid centre), corner order.
-fn board_points_centred(cols: u32, rows: u32, square_mm: f64) -> Vec<Vector3<f64>> {
+/// The board's inner corners in the board frame (origin at the grid centre), in the corner
+/// order of [`orient_corners`]: the board points of both mount calibrations.
+pub(crate) fn board_points_centred(cols: u32, rows: u32, square_mm: f64) -> Vec<Vector3<f64>> {
     let (ci, cj) = (f64::from(cols - 1) / 2.0, f64::from(rows - 1) / 2.0);
     (0..rows)
         .flat_map(|j| {
@@ -181,25 +182,8 @@ pub(crate) fn camera_from_points(
         board.iter().map(|p| Point3f::new(p.x as f32, p.y as f32, 0.0)).collect();
     let image: Vector<Point2f> =
         corners.iter().map(|c| Point2f::new(c[0] as f32, c[1] as f32)).collect();
-    let m = Mat::from_slice_2d(&[[k.fx, 0.0, k.cx], [0.0, k.fy, k.cy], [0.0, 0.0, 1.0]])
-        .map_err(cv("Mat"))?;
-    let d = Mat::from_slice(&k.distortion).map_err(cv("Mat"))?.try_clone().map_err(cv("Mat"))?;
-    let (mut rvec, mut tvec) = (Mat::default(), Mat::default());
-    opencv::calib3d::solve_pnp(
-        &object,
-        &image,
-        &m,
-        &d,
-        &mut rvec,
-        &mut tvec,
-        false,
-        opencv::calib3d::SOLVEPNP_ITERATIVE,
-    )
-    .map_err(cv("solvePnP"))?;
-    let at = |m: &Mat, i: i32| m.at_2d::<f64>(i, 0).copied().map_err(cv("Mat::at"));
-    let r = Vector3::new(at(&rvec, 0)?, at(&rvec, 1)?, at(&rvec, 2)?);
-    let t = Translation3::new(at(&tvec, 0)?, at(&tvec, 1)?, at(&tvec, 2)?);
-    let iso = Isometry3::from_parts(t, UnitQuaternion::from_scaled_axis(r));
+    let (r, t) = solve_pnp(&object, &image, k)?;
+    let iso = Isometry3::from_parts(Translation3::from(t), UnitQuaternion::from_scaled_axis(r));
     let mut sum = 0.0;
     for (p, c) in board.iter().zip(corners) {
         let q = k.project(&(iso * nalgebra::Point3::from(*p)).coords);
@@ -227,6 +211,14 @@ mod tests {
             assert!((a - b).abs() < 1e-9, "{m:?} {back:?}");
         }
         assert!((Vector3::from(m.position_mm) - Vector3::from(back.position_mm)).norm() < 1e-9);
+    }
+
+    #[test]
+    fn the_board_points_are_centred() {
+        let p = board_points_centred(9, 6, 50.0);
+        assert_eq!(p.len(), 54);
+        assert!(p.iter().map(|v| v.x + v.y).sum::<f64>().abs() < 1e-9);
+        assert_eq!(p[1].x - p[0].x, 50.0);
     }
 
     #[test]

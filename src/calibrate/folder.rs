@@ -102,6 +102,16 @@ pub fn read_folder(
     Ok(out)
 }
 
+/// The first of `images`, or [`FolderError::NoImages`] for `dir` when there is none: a
+/// calibration takes the image size from it.
+pub(super) fn first_image<'a, T>(
+    images: &'a [T],
+    dir: &Path,
+    layout: &'static str,
+) -> Result<&'a T, FolderError> {
+    images.first().ok_or_else(|| FolderError::NoImages { dir: dir.to_path_buf(), layout })
+}
+
 /// The image files of `dir`, by name.
 pub(super) fn list_images(dir: &Path, layout: &'static str) -> Result<Vec<String>, FolderError> {
     if !dir.is_dir() {

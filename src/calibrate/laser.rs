@@ -5,13 +5,14 @@
 //! met with the board plane (inside the square pattern only). One robust plane through all
 //! views' points, views far off it rejected.
 
+use super::folder::first_image;
 use super::laser_error::LaserCalibError;
 use super::laser_fit::{fit_plane, fit_plane_trimmed, PlaneFit};
 use super::laser_layout::{read_laser_views, LaserView};
 use super::laser_view::{board_points_in_view, ViewOutcome};
+use super::outliers::{flag_outliers, OutlierRule};
 use super::stereo::RejectedView;
 use crate::laser::stripe::StripeParams;
-use crate::stats::median;
 use dsloc_hal::{Intrinsics, LaserPlane};
 use nalgebra::Vector3;
 use std::path::Path;
@@ -134,10 +135,7 @@ pub fn calibrate_laser(
     dir: &Path,
 ) -> Result<LaserCalibReport, LaserCalibError> {
     params.check()?;
-    let Some(first) = views.first() else {
-        let layout = super::laser_layout::LAYOUT;
-        return Err(super::folder::FolderError::NoImages { dir: dir.to_path_buf(), layout }.into());
-    };
+    let first = first_image(views, dir, super::laser_layout::LAYOUT)?;
     let k = &params.intrinsics;
     let size = (first.off.width(), first.off.height());
     if size != (k.width, k.height) {
@@ -195,17 +193,17 @@ pub fn calibrate_laser(
     // One round of view rejection on the per-view residuals of a trimmed fit.
     let (fit, _) = fit_plane_trimmed(&all(&found), 3.0, 0.05).unwrap_or((fit, Vec::new()));
     let errors: Vec<f64> = found.iter().map(|(_, p)| fit.rms(p)).collect();
-    let limit = (params.outlier_factor * median(&errors)).max(params.outlier_floor_mm);
-    let mut kept = Vec::with_capacity(found.len());
-    for ((name, points), e) in found.into_iter().zip(&errors) {
-        if *e > limit {
-            let reason = format!("outlier: {e:.3} mm RMS from the plane, above {limit:.3} mm");
-            rejected.push(RejectedView { name, reason });
-        } else {
-            kept.push((name, points));
-        }
-    }
-    if kept.len() < params.min_views {
+    let rule = OutlierRule {
+        factor: params.outlier_factor,
+        floor: params.outlier_floor_mm,
+        min_views: params.min_views,
+    };
+    let limit = rule.limit(&errors);
+    let reason = |e: f64| format!("outlier: {e:.3} mm RMS from the plane, above {limit:.3} mm");
+    let names: Vec<&str> = found.iter().map(|(name, _)| name.as_str()).collect();
+    let keep = flag_outliers(&names, &errors, limit, reason, &mut rejected);
+    let kept: Vec<_> = found.into_iter().zip(keep).filter_map(|(f, k)| k.then_some(f)).collect();
+    if kept.len() < rule.min_views {
         return Err(too_few(kept.len(), rejected.len()));
     }
     let points = all(&kept);

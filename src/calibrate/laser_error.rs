@@ -88,9 +88,4 @@ pub enum LaserCalibError {
     },
 }
 
-/// A mapper from an OpenCV error to [`LaserCalibError::OpenCv`] for `operation`.
-pub(crate) fn cv(operation: &'static str) -> impl Fn(opencv::Error) -> LaserCalibError {
-    move |e| LaserCalibError::OpenCv { operation, message: e.message }
-}
-
 super::error::from_detection_error!(LaserCalibError);

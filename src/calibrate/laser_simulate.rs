@@ -2,11 +2,10 @@
 //! the standing robot, crossed by the laser line, seen by the laser camera with the laser off
 //! and on.
 
-use super::simulate::BoardPose;
-use dsloc_hal::sim::board::{Board, BoardSpec};
+use super::simulate::{board_poses, render_at_poses, BoardPose};
+use dsloc_hal::sim::board::BoardSpec;
 use dsloc_hal::sim::laser::{render_laser, LaserSimParams};
-use dsloc_hal::sim::world::World;
-use dsloc_hal::{GrayImage, LaserCameraCalibration, Pose2};
+use dsloc_hal::{GrayImage, LaserCameraCalibration};
 
 /// Eight poses of a board about 0.4 m wide for the default laser camera (300 mm up, pitched
 /// 15° down, laser plane 150 mm above the floor): 0.6–1.0 m away, each crossing the laser
@@ -23,15 +22,7 @@ pub fn default_laser_board_poses() -> Vec<BoardPose> {
         ([900.0, 150.0, 160.0], 35.0, -10.0, -10.0),
         ([600.0, 0.0, 180.0], 5.0, 20.0, 0.0),
     ];
-    table
-        .into_iter()
-        .map(|(center_mm, yaw_deg, pitch_deg, roll_deg)| BoardPose {
-            center_mm,
-            yaw_deg,
-            pitch_deg,
-            roll_deg,
-        })
-        .collect()
+    board_poses(&table)
 }
 
 /// `params` with the exposure of a calibration session: through the band-pass filter the
@@ -66,25 +57,9 @@ pub fn render_laser_board_views(
         return Err(format!("{key}: {reason}"));
     }
     let params = LaserSimParams { laser_off_frame: true, ..params.clone() };
-    let mut world = World::from_toml_str("name = \"calibration\"\n", "calibration")
-        .map_err(|e| e.to_string())?;
-    let robot = Pose2::new(0.0, 0.0, 0.0);
-    let mut out = Vec::with_capacity(poses.len());
-    for (seq, p) in poses.iter().enumerate() {
-        let spec = BoardSpec {
-            center_mm: p.center_mm,
-            yaw_deg: p.yaw_deg,
-            pitch_deg: p.pitch_deg,
-            roll_deg: p.roll_deg,
-            ..board.clone()
-        };
-        if let Some((key, reason)) = spec.problem(&format!("poses[{seq}]")) {
-            return Err(format!("{key}: {reason}"));
-        }
-        world.boards = vec![Board::new(spec)];
-        let (on, off) = render_laser(&world, calib, &params, &robot, seq as u64);
+    render_at_poses(board, poses, |world, robot, seq| {
+        let (on, off) = render_laser(world, calib, &params, robot, seq);
         let off = off.ok_or("the laser renderer gave no laser-off frame")?;
-        out.push((off, on));
-    }
-    Ok(out)
+        Ok((off, on))
+    })
 }

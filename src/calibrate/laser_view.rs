@@ -3,14 +3,12 @@
 
 use super::corners::find_corners;
 use super::laser::LaserCalibParams;
-use super::laser_error::{cv, LaserCalibError};
+use super::laser_error::LaserCalibError;
 use super::laser_layout::LaserView;
-use super::solve::board_points;
+use super::solve::{board_points, solve_pnp};
 use crate::laser::stripe::{extract_stripe, StripePeak};
-use dsloc_hal::Intrinsics;
 use nalgebra::{Rotation3, Vector3};
-use opencv::core::{Mat, Point2f, Vector};
-use opencv::prelude::*;
+use opencv::core::{Point2f, Vector};
 
 /// What one view gave.
 #[derive(Debug, Clone, PartialEq)]
@@ -65,35 +63,12 @@ pub(crate) fn board_points_in_view(
     Ok(ViewOutcome::Points(points))
 }
 
-/// The camera matrix and distortion coefficients of `k` as OpenCV takes them.
-fn camera_mats(k: &Intrinsics) -> Result<(Mat, Mat), LaserCalibError> {
-    let m = Mat::from_slice_2d(&[[k.fx, 0.0, k.cx], [0.0, k.fy, k.cy], [0.0, 0.0, 1.0]])
-        .map_err(cv("Mat"))?;
-    let d = Mat::from_slice(&k.distortion).map_err(cv("Mat"))?.try_clone().map_err(cv("Mat"))?;
-    Ok((m, d))
-}
-
 fn board_pose(
     corners: &Vector<Point2f>,
     params: &LaserCalibParams,
 ) -> Result<BoardPose, LaserCalibError> {
     let object = board_points(params.cols, params.rows, params.square_mm);
-    let (m, d) = camera_mats(&params.intrinsics)?;
-    let (mut rvec, mut tvec) = (Mat::default(), Mat::default());
-    opencv::calib3d::solve_pnp(
-        &object,
-        corners,
-        &m,
-        &d,
-        &mut rvec,
-        &mut tvec,
-        false,
-        opencv::calib3d::SOLVEPNP_ITERATIVE,
-    )
-    .map_err(cv("solvePnP"))?;
-    let at = |m: &Mat, i: i32| m.at_2d::<f64>(i, 0).copied().map_err(cv("Mat::at"));
-    let r = Vector3::new(at(&rvec, 0)?, at(&rvec, 1)?, at(&rvec, 2)?);
-    let t = Vector3::new(at(&tvec, 0)?, at(&tvec, 1)?, at(&tvec, 2)?);
+    let (r, t) = solve_pnp(&object, corners, &params.intrinsics)?;
     Ok(BoardPose { rotation: Rotation3::from_scaled_axis(r), translation: t })
 }
 

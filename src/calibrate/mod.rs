@@ -32,6 +32,7 @@ pub mod laser_layout;
 pub mod laser_simulate;
 mod laser_view;
 pub mod layout;
+mod outliers;
 pub mod simulate;
 mod solve;
 pub mod stereo;

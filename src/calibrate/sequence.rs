@@ -7,13 +7,16 @@
 //! it is a parameter.
 
 use super::corners::find_corners;
-use super::extrinsics::{read_camera_images, ExtrinsicsCamera, RejectedImage};
+use super::extrinsics::{
+    read_camera_images, reprojection_problem, ExtrinsicsCamera, RejectedImage,
+};
 use super::extrinsics_error::ExtrinsicsError;
-use super::extrinsics_pose::{camera_from_board, mount_from_isometry, orient_corners};
+use super::extrinsics_pose::{
+    board_points_centred, camera_from_board, mount_from_isometry, orient_corners,
+};
 use super::sequence_error::SequenceError;
 use super::sequence_params::SequenceParams;
 use super::sequence_poses::{read_poses, POSES_FILE};
-use super::sequence_project::board_points;
 use super::sequence_refine::{refine, OdometrySigma, Refined};
 use super::sequence_report::{build_report, SequenceReport, Solution};
 use super::sequence_solve::{
@@ -105,12 +108,7 @@ pub fn calibrate_sequence(
         let oriented = orient_corners(&raw, &s.image, params.cols as usize, params.rows as usize);
         let (c, rms) =
             camera_from_board(&oriented, k, (params.cols, params.rows, params.square_mm))?;
-        if rms.is_nan() || rms > params.max_rms_px {
-            let reason = format!(
-                "corners of {} reproject {rms:.3} px RMS (at most {})",
-                s.path.display(),
-                params.max_rms_px
-            );
+        if let Some(reason) = reprojection_problem(&s.path, rms, params.max_rms_px) {
             rejected.push(RejectedImage { name: s.name.clone(), reason });
             continue;
         }
@@ -162,7 +160,7 @@ pub fn calibrate_sequence(
             ),
         },
     })?;
-    let board = board_points(params.cols, params.rows, params.square_mm);
+    let board = board_points_centred(params.cols, params.rows, params.square_mm);
     let w0 = board_in_world(&obs, &x0);
     let (mm, deg) = params.odometry_sigma;
     let sigma = (mm > 0.0).then_some(OdometrySigma { mm, rad: deg.to_radians() });

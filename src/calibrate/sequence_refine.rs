@@ -182,7 +182,7 @@ pub(crate) fn refine(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::calibrate::sequence_project::board_points;
+    use crate::calibrate::extrinsics_pose::board_points_centred;
     use dsloc_hal::Mount;
     use nalgebra::Point3;
 
@@ -196,7 +196,7 @@ mod tests {
             roll_deg: 0.0,
         }
         .robot_from_camera();
-        let board = board_points(9, 6, 50.0);
+        let board = board_points_centred(9, 6, 50.0);
         poses
             .iter()
             .map(|p| {
@@ -228,7 +228,7 @@ mod tests {
             Pose2::new(300.0, 0.0, 0.2),
         ];
         let obs = observations(&truth, &poses, &k);
-        let board = board_points(9, 6, 50.0);
+        let board = board_points_centred(9, 6, 50.0);
         let start = Mount { position_mm: [75.0, 40.0, 600.0], yaw_deg: 4.0, ..truth };
         let x0 = start.robot_from_camera();
         let w0 = crate::calibrate::sequence_solve::board_in_world(&obs, &x0);

@@ -38,9 +38,14 @@ pub fn default_board_poses() -> Vec<BoardPose> {
         ([1000.0, 80.0, 750.0], -10.0, -30.0, 0.0),
         ([1000.0, -80.0, 450.0], 10.0, 30.0, 0.0),
     ];
+    board_poses(&table)
+}
+
+/// Board poses from rows `(center_mm, yaw_deg, pitch_deg, roll_deg)`.
+pub(super) fn board_poses(table: &[([f64; 3], f64, f64, f64)]) -> Vec<BoardPose> {
     table
-        .into_iter()
-        .map(|(center_mm, yaw_deg, pitch_deg, roll_deg)| BoardPose {
+        .iter()
+        .map(|&(center_mm, yaw_deg, pitch_deg, roll_deg)| BoardPose {
             center_mm,
             yaw_deg,
             pitch_deg,
@@ -62,6 +67,24 @@ pub fn render_board_views(
     if let Some((key, reason)) = board.problem("board") {
         return Err(format!("{key}: {reason}"));
     }
+    render_at_poses(board, poses, |world, robot, seq| {
+        if calib.rectified {
+            render_stereo(world, calib, params, robot, seq)
+        } else {
+            render_unrectified_stereo(world, calib, params, robot, seq)
+        }
+    })
+}
+
+/// One frame per pose: `board` (its own pose ignored) put at the pose, alone in an otherwise
+/// empty world, and rendered by `render(world, robot, seq)` from the robot at the origin, `seq`
+/// the pose's index (so the noise differs between frames). A pose the board cannot take is an
+/// error naming it.
+pub(super) fn render_at_poses<T>(
+    board: &BoardSpec,
+    poses: &[BoardPose],
+    mut render: impl FnMut(&World, &Pose2, u64) -> Result<T, String>,
+) -> Result<Vec<T>, String> {
     let mut world = World::from_toml_str("name = \"calibration\"\n", "calibration")
         .map_err(|e| e.to_string())?;
     let robot = Pose2::new(0.0, 0.0, 0.0);
@@ -78,12 +101,7 @@ pub fn render_board_views(
             return Err(format!("{key}: {reason}"));
         }
         world.boards = vec![Board::new(spec)];
-        let pair = if calib.rectified {
-            render_stereo(&world, calib, params, &robot, seq as u64)?
-        } else {
-            render_unrectified_stereo(&world, calib, params, &robot, seq as u64)?
-        };
-        out.push(pair);
+        out.push(render(&world, &robot, seq as u64)?);
     }
     Ok(out)
 }

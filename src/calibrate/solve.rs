@@ -1,9 +1,10 @@
 //! The OpenCV calibration calls on detected corners: each camera's intrinsics, the stereo
-//! extrinsics with those intrinsics fixed, and the rectification check.
+//! extrinsics with those intrinsics fixed, the rectification check, and a board's pose in a
+//! calibrated camera (PnP).
 
 use super::error::{cv, StereoCalibError};
 use dsloc_hal::Intrinsics;
-use nalgebra::{Matrix3, Rotation3};
+use nalgebra::{Matrix3, Rotation3, Vector3};
 use opencv::core::{Mat, Point2f, Point3f, Size, TermCriteria, TermCriteria_Type, Vector};
 use opencv::prelude::*;
 
@@ -228,6 +229,34 @@ fn rectified_row_rms(
         }
     }
     Ok(if n == 0 { 0.0 } else { (sum / n as f64).sqrt() })
+}
+
+/// The board's pose in the camera of `k` by iterative PnP from its points `object` (board
+/// frame) seen at `image`: the rotation vector (radians) and the translation (mm).
+pub(crate) fn solve_pnp(
+    object: &Vector<Point3f>,
+    image: &Vector<Point2f>,
+    k: &Intrinsics,
+) -> Result<(Vector3<f64>, Vector3<f64>), StereoCalibError> {
+    let m = Mat::from_slice_2d(&[[k.fx, 0.0, k.cx], [0.0, k.fy, k.cy], [0.0, 0.0, 1.0]])
+        .map_err(cv("Mat"))?;
+    let d = Mat::from_slice(&k.distortion).map_err(cv("Mat"))?.try_clone().map_err(cv("Mat"))?;
+    let (mut rvec, mut tvec) = (Mat::default(), Mat::default());
+    opencv::calib3d::solve_pnp(
+        object,
+        image,
+        &m,
+        &d,
+        &mut rvec,
+        &mut tvec,
+        false,
+        opencv::calib3d::SOLVEPNP_ITERATIVE,
+    )
+    .map_err(cv("solvePnP"))?;
+    let vector = |m: &Mat| -> Result<Vector3<f64>, StereoCalibError> {
+        Ok(Vector3::new(at(m, 0, 0)?, at(m, 1, 0)?, at(m, 2, 0)?))
+    };
+    Ok((vector(&rvec)?, vector(&tvec)?))
 }
 
 /// `rotation` as a Rodrigues vector, radians.

@@ -2,10 +2,11 @@
 //! pair's extrinsics, a rectification check, per-view errors and the rejected views.
 
 use super::error::StereoCalibError;
+use super::folder::first_image;
 use super::layout::{read_pairs, ImagePair};
+use super::outliers::{kept, solve_without_outliers, OutlierRule};
 use super::solve::{rodrigues, solve, Solution, Views};
 use super::target::{detect, usable_ids, Pattern, Target};
-use crate::stats::median;
 use dsloc_hal::{Mount, StereoCalibration};
 use opencv::core::Size;
 use std::path::Path;
@@ -143,10 +144,7 @@ pub fn calibrate_stereo(
     dir: &Path,
 ) -> Result<StereoCalibReport, StereoCalibError> {
     params.check()?;
-    let Some(first) = pairs.first() else {
-        let layout = super::layout::LAYOUT;
-        return Err(super::folder::FolderError::NoImages { dir: dir.to_path_buf(), layout }.into());
-    };
+    let first = first_image(pairs, dir, super::layout::LAYOUT)?;
     let size = Size::new(first.left.width() as i32, first.left.height() as i32);
     let target = params.target();
     let mut rejected = Vec::new();
@@ -191,38 +189,32 @@ pub fn calibrate_stereo(
         min: params.min_views,
         rejected,
     };
-    if found.len() < params.min_views {
-        return Err(too_few(found.len(), rejected.len()));
-    }
     let views = |keep: &[bool]| {
         let mut v = Views::default();
-        for ((_, ids, l, r), _) in found.iter().zip(keep).filter(|(_, &k)| k) {
+        for (_, ids, l, r) in kept(&found, keep) {
             v.object.push(ids.iter().map(|&id| target.corner_point(id)).collect());
             v.left.push(l.clone());
             v.right.push(r.clone());
         }
         v
     };
-    let mut keep = vec![true; found.len()];
-    let mut solution = solve(&views(&keep), size)?;
-    // One round of outlier rejection on the per-view errors, then a final solve without them.
-    let errors: Vec<f64> = solution.per_view_px.iter().map(|&(l, r)| l.max(r)).collect();
-    let limit = (params.outlier_factor * median(&errors)).max(params.outlier_floor_px);
-    for ((k, e), (name, ..)) in keep.iter_mut().zip(&errors).zip(&found) {
-        if *e > limit {
-            *k = false;
-            let reason = format!("outlier: RMS error {e:.3} px above {limit:.3} px");
-            rejected.push(RejectedView { name: name.clone(), reason });
-        }
-    }
-    if keep.iter().any(|k| !k) {
-        let usable = keep.iter().filter(|&&k| k).count();
-        if usable < params.min_views {
-            return Err(too_few(usable, rejected.len()));
-        }
-        solution = solve(&views(&keep), size)?;
-    }
-    let names = found.iter().zip(&keep).filter(|(_, &k)| k).map(|((n, ..), _)| n.clone());
+    // One round of outlier rejection on the per-view errors (a pair's: the worse of its two
+    // images'), then a final solve without them.
+    let rule = OutlierRule {
+        factor: params.outlier_factor,
+        floor: params.outlier_floor_px,
+        min_views: params.min_views,
+    };
+    let names: Vec<&str> = found.iter().map(|(name, ..)| name.as_str()).collect();
+    let (solution, keep) = solve_without_outliers(
+        &names,
+        &rule,
+        |keep| solve(&views(keep), size),
+        |s| s.per_view_px.iter().map(|&(l, r)| l.max(r)).collect(),
+        too_few,
+        &mut rejected,
+    )?;
+    let names = kept(&found, &keep).map(|(n, ..)| n.clone());
     Ok(report(solution, names, rejected, params))
 }
 
