@@ -24,8 +24,8 @@ impl OutlierRule {
     }
 }
 
-/// Which of the views `names` to keep: all but those whose error (in step) is above `limit`;
-/// each one left out is added to `rejected` with `reason(error)`.
+/// Which of the views `names` to keep: all but those whose error (`errors`, in the same order)
+/// is above `limit`; each one left out is added to `rejected` with `reason(error)`.
 pub(super) fn flag_outliers(
     names: &[&str],
     errors: &[f64],
