@@ -157,7 +157,8 @@ pub struct FusionParams {
     /// odometry, on any axis, is taken for a false match and left out (0: no gate).
     pub gate_sigmas: f64,
     /// Two sensors' estimates farther apart than this many σ of their models combined, on
-    /// any axis, cannot both be right: the one farther from the odometry is left out (0: off).
+    /// any axis, cannot both be right: the one the Us and the odometry give 3 : 1 odds of
+    /// being wrong is left out (`fusion::arbitrate`; 0: off).
     pub disagreement_sigmas: f64,
     /// TrICP's error model (paper, Step 3: Tz μ 16 mm σ 6 mm, θ μ 0.2° σ 2°).
     pub laser: SensorModel,
