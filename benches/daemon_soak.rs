@@ -12,8 +12,10 @@
 
 use dsloc::config::Config;
 use dsloc::daemon::{self, Observer, RunOptions, StepEvent, Waypoint};
+use dsloc::fusion::Gated;
 use dsloc::ipc::{DaemonState, GoalRequest, Ipc, StatusReport, TopicPublisher};
 use dsloc::notify::Notifier;
+use dsloc::stats::quantile;
 use std::path::Path;
 use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
@@ -56,6 +58,9 @@ struct Soak {
     not_localized: u64,
     /// Not-localized steps by reason (the refusal's variant, the fusion error's for no pose).
     refusals: std::collections::BTreeMap<String, u64>,
+    /// Estimates left out of the fusion, by sensor and why ("laser gated", "vision outvoted",
+    /// ...), and how many of their steps were not localized.
+    left_out: std::collections::BTreeMap<String, (u64, u64)>,
     started: Instant,
 }
 
@@ -88,6 +93,17 @@ impl Observer for Soak {
             self.capture_ms.push(r.capture_ms);
             self.localize_ms.push(r.localize_ms);
         }
+        let l = ev.localized;
+        for (sensor, gated) in [("laser", &l.laser_gated), ("vision", &l.vision_gated)] {
+            let why = match gated {
+                Some(Gated::Odometry { .. }) => "gated",
+                Some(Gated::Outvoted { .. }) => "outvoted",
+                None => continue,
+            };
+            let count = self.left_out.entry(format!("{sensor} {why}")).or_default();
+            count.0 += 1;
+            count.1 += u64::from(l.accepted.is_err());
+        }
         if let Err(e) = &ev.localized.accepted {
             self.not_localized += 1;
             // The variant's name: `NoLocalization(NoEvidence)`, `TooUncertain`, ...
@@ -111,12 +127,6 @@ impl Observer for Soak {
             );
         }
     }
-}
-
-fn quantile(v: &[f64], q: f64) -> f64 {
-    let mut v = v.to_vec();
-    v.sort_by(f64::total_cmp);
-    v.get(((v.len().max(1) - 1) as f64 * q).round() as usize).copied().unwrap_or(f64::NAN)
 }
 
 fn main() {
@@ -165,6 +175,7 @@ fn main() {
         rss: Vec::new(),
         not_localized: 0,
         refusals: Default::default(),
+        left_out: Default::default(),
         started: Instant::now(),
     };
     let outcome = daemon::run(&config, &options, &mut soak).unwrap();
@@ -177,6 +188,7 @@ fn main() {
         soak.resent
     );
     println!("not localized by reason: {:?}", soak.refusals);
+    println!("left out of the fusion (steps, of them not localized): {:?}", soak.left_out);
     println!(
         "capture-to-publish ms: median {:.1}, p90 {:.1}, p99 {:.1}, max {:.1} (capture median {:.1}, localize median {:.1})",
         quantile(c, 0.5),

@@ -42,7 +42,7 @@ pub enum RecordError {
         /// Why.
         reason: String,
     },
-    /// [`Recorder::json`] was given a topic the recorder writes itself, or an empty one.
+    /// [`Recorder::json`](super::Recorder::json) was given a topic the recorder writes itself, or an empty one.
     #[error("{path}: topic {topic:?} is reserved for the recorder's own messages")]
     ReservedTopic {
         /// The file.

@@ -5,7 +5,7 @@ use serde::{Deserialize, Serialize};
 
 /// The name of the file-level metadata record.
 pub(super) const METADATA_NAME: &str = "dsloc";
-/// The schema of [`Recorder::json`] messages.
+/// The schema of [`Recorder::json`](super::Recorder::json) messages.
 pub(super) const JSON_SCHEMA_NAME: &str = "dsloc.Json";
 pub(super) const LASER_FRAME_SCHEMA: &str = "dsloc.LaserFrame";
 pub(super) const STEREO_FRAME_SCHEMA: &str = "dsloc.StereoFrame";

@@ -23,8 +23,9 @@ pub struct Recording {
 
 impl Recording {
     /// Open `path`: it must start with the MCAP magic ([`RecordError::NotMcap`]), then the
-    /// `dsloc` metadata record ([`RecordError::NotDsloc`]) of version
-    /// [`super::FORMAT_VERSION`] ([`RecordError::UnsupportedVersion`]). A file cut before the
+    /// `dsloc` metadata record ([`RecordError::NotDsloc`]) of a version from
+    /// [`super::OLDEST_READABLE_VERSION`] to [`super::FORMAT_VERSION`]
+    /// ([`RecordError::UnsupportedVersion`]). A file cut before the
     /// end of that record is [`RecordError::Truncated`] with no events; one too short for the
     /// magic (an empty file, say) is [`RecordError::NotMcap`].
     pub fn open(path: &Path) -> Result<Recording, RecordError> {
