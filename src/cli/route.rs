@@ -9,11 +9,11 @@ use crate::experiment::methods::MethodParams;
 use crate::experiment::route::{parse_route, LAB_ROUTE};
 use crate::experiment::route_maps::{FusedStep, MoveSeen, RouteMaps};
 use crate::experiment::Reading;
+use crate::fusion::axis_difference;
 use crate::laser::laser_step;
 use crate::laser::tricp::ModelTree;
 use crate::vision::{vision_step, Rectifier};
 use anyhow::{bail, Context};
-use dsloc_hal::geometry::wrap_angle;
 use dsloc_hal::{LaserLineCamera, Move, Pose2, StereoCamera, WheelController};
 use std::path::PathBuf;
 use std::time::Duration;
@@ -157,8 +157,7 @@ struct Errors {
 impl Errors {
     /// `Tz θ  error-Tz error-θ` of an estimate of the move `truth`.
     fn cell(&mut self, est: &Pose2, truth: &Pose2) -> String {
-        let dz = est.z_mm - truth.z_mm;
-        let dth = wrap_angle(est.theta_rad - truth.theta_rad).to_degrees();
+        let [dz, _, dth] = axis_difference(est, truth);
         self.sum_dz += dz.abs();
         self.sum_dth += dth.abs();
         self.n += 1;

@@ -3,10 +3,10 @@
 
 use crate::config::Config;
 use crate::daemon::{self, Observer, RunOptions, StepEvent};
+use crate::fusion::axis_difference;
 use crate::map::{write_picture, Panel, PictureStyle};
 use crate::notify::Notifier;
 use anyhow::Context;
-use dsloc_hal::geometry::wrap_angle;
 use dsloc_hal::sim::truth::GroundTruth;
 use dsloc_hal::{Move, Pose2};
 use std::path::PathBuf;
@@ -136,7 +136,7 @@ impl Printer {
 fn error_cell(errors: &mut Vec<(f64, f64)>, est: Option<Pose2>, truth: Option<Pose2>) -> String {
     match (est, truth) {
         (Some(e), Some(t)) => {
-            let (dz, dth) = (e.z_mm - t.z_mm, wrap_angle(e.theta_rad - t.theta_rad).to_degrees());
+            let [dz, _, dth] = axis_difference(&e, &t);
             errors.push((dz, dth));
             format!("{dz:>6.2} {dth:>6.3}")
         }

@@ -2,14 +2,9 @@
 //! the paper fitted its Gaussian curves (Steps 3–4).
 
 use crate::fusion::{ErrorModel, SensorModel};
-use dsloc_hal::geometry::wrap_angle;
-use dsloc_hal::Pose2;
 
 /// estimate − truth: [Tz mm, Ty mm, θ °].
-pub fn step_error(estimate: &Pose2, truth: &Pose2) -> [f64; 3] {
-    let dtheta = wrap_angle(estimate.theta_rad - truth.theta_rad).to_degrees();
-    [estimate.z_mm - truth.z_mm, estimate.y_mm - truth.y_mm, dtheta]
-}
+pub use crate::fusion::axis_difference as step_error;
 
 /// Mean and sample standard deviation; NaN where undefined (no value; one value's σ).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -62,6 +57,7 @@ pub fn fit_sensor_model(errors: &[[f64; 3]], floors: SigmaFloors) -> Option<Sens
 #[cfg(test)]
 mod tests {
     use super::*;
+    use dsloc_hal::Pose2;
 
     #[test]
     fn statistics_of_small_samples() {

@@ -6,9 +6,8 @@
 //! So two estimates that disagree beyond their error models are arbitrated: they cannot both be
 //! right, and the odometry, too weak to fuse, is enough to tell which one is off.
 
-use super::params::{FusionParams, MoveKind, SensorModel};
+use super::params::{axis_difference, FusionParams, MoveKind, SensorModel};
 use super::{Evidence, Source};
-use dsloc_hal::geometry::wrap_angle;
 use dsloc_hal::Pose2;
 
 /// Why an estimate was left out.
@@ -33,8 +32,7 @@ fn residuals(
     bias: [f64; 3],
     sigma: [f64; 3],
 ) -> [(&'static str, f64); 3] {
-    let dtheta = wrap_angle(estimate.theta_rad - reference.theta_rad).to_degrees();
-    let d = [estimate.z_mm - reference.z_mm, estimate.y_mm - reference.y_mm, dtheta];
+    let d = axis_difference(estimate, reference);
     let z = |i: usize| (d[i] - bias[i]) / sigma[i];
     [("Tz", z(0)), ("Ty", z(1)), ("θ", z(2))]
 }

@@ -10,5 +10,6 @@ pub mod params;
 pub use fuse::{fuse, Decision, Evidence, FusedEstimate, FusionError, Source};
 pub use gate::{arbitrate, gate, Gated};
 pub use params::{
-    Assignment, ErrorModel, FusionMode, FusionParams, MoveKind, OdometrySource, SensorModel,
+    axis_difference, Assignment, ErrorModel, FusionMode, FusionParams, MoveKind, OdometrySource,
+    SensorModel,
 };

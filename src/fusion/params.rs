@@ -3,6 +3,7 @@
 
 use super::Source;
 use crate::stats::median;
+use dsloc_hal::geometry::wrap_angle;
 use dsloc_hal::problems::Problems;
 use dsloc_hal::Pose2;
 use serde::{Deserialize, Serialize};
@@ -83,6 +84,12 @@ impl ErrorModel {
         let s = self.sigma;
         p.check(&format!("{key}.sigma"), s.is_finite() && s > 0.0, "must be > 0");
     }
+}
+
+/// `estimate − reference` on the error models' axes: [Tz mm, Ty mm, θ °], θ wrapped.
+pub fn axis_difference(estimate: &Pose2, reference: &Pose2) -> [f64; 3] {
+    let dtheta = wrap_angle(estimate.theta_rad - reference.theta_rad).to_degrees();
+    [estimate.z_mm - reference.z_mm, estimate.y_mm - reference.y_mm, dtheta]
 }
 
 /// One sensor's error model on the three axes: Tz and Ty in mm, θ in degrees.
