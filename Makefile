@@ -109,43 +109,49 @@ clean:
 	rm -rf $(OUT)
 
 # Install the daemon for systemd (docs/systemd.md): `make install [DESTDIR=] [PREFIX=/usr/local]`.
-# The configuration goes to /etc/dsloc (an existing file is kept, the new one is written beside
-# it as *.new), the unit to $(UNITDIR), the sysusers and tmpfiles snippets to /usr/lib. Builds
-# first when cargo is on PATH; under sudo without cargo it installs target/release/dsloc as built.
+# The robot's configuration (config/robot.toml: the real devices, refused by check-config until
+# the devices and the calibration are filled in) goes to /etc/dsloc/dsloc.toml (an existing file
+# is kept, the new one is written beside it as *.new); config/dsloc.toml, every key documented,
+# to the doc folder; the unit to $(UNITDIR), the sysusers and tmpfiles snippets to /usr/lib.
+# Builds first when cargo is on PATH; under sudo without cargo it installs $(BIN) as built.
 PREFIX ?= /usr/local
 DESTDIR ?=
 UNITDIR ?= $(if $(filter /usr /usr/local,$(PREFIX)),$(PREFIX)/lib/systemd/system,/etc/systemd/system)
 INSTALL ?= install
+BIN ?= target/release/dsloc
+DOCDIR := $(PREFIX)/share/doc/dsloc
 
 install:
 	@if command -v $(CARGO) >/dev/null; then $(MAKE) --no-print-directory build; \
-	elif [ -x target/release/dsloc ]; then \
-	  echo "dsloc: $(CARGO) not on PATH (sudo?): installing target/release/dsloc as last built"; \
-	else echo "dsloc: no $(CARGO) on PATH and no target/release/dsloc: run make build first" >&2; exit 1; fi
-	$(INSTALL) -D -m 0755 target/release/dsloc $(DESTDIR)$(PREFIX)/bin/dsloc
+	elif [ -x $(BIN) ]; then \
+	  echo "dsloc: $(CARGO) not on PATH (sudo?): installing $(BIN) as last built"; \
+	else echo "dsloc: no $(CARGO) on PATH and no $(BIN): run make build first" >&2; exit 1; fi
+	$(INSTALL) -D -m 0755 $(BIN) $(DESTDIR)$(PREFIX)/bin/dsloc
 	@set -e; keep() { if [ ! -e "$$2" ]; then $(INSTALL) -m 0644 "$$1" "$$2"; echo "$(INSTALL) $$1 $$2"; \
 	  elif ! cmp -s "$$1" "$$2"; then $(INSTALL) -m 0644 "$$1" "$$2.new"; \
 	    echo "dsloc: kept $$2 (yours); the shipped version is $$2.new"; fi; }; \
 	$(INSTALL) -d -m 0755 $(DESTDIR)/etc/dsloc/worlds; \
-	keep config/dsloc.toml $(DESTDIR)/etc/dsloc/dsloc.toml; \
+	keep config/robot.toml $(DESTDIR)/etc/dsloc/dsloc.toml; \
 	for w in config/worlds/*.toml; do keep $$w $(DESTDIR)/etc/dsloc/worlds/$$(basename $$w); done
 	$(INSTALL) -d -m 0755 $(DESTDIR)$(UNITDIR)
 	sed -e 's#/usr/local/bin/dsloc#$(PREFIX)/bin/dsloc#g' \
-	    -e 's#/usr/local/share/doc/dsloc#$(PREFIX)/share/doc/dsloc#g' \
+	    -e 's#/usr/local/share/doc/dsloc#$(DOCDIR)#g' \
 	    systemd/dsloc.service > $(DESTDIR)$(UNITDIR)/dsloc.service
 	chmod 0644 $(DESTDIR)$(UNITDIR)/dsloc.service
 	$(INSTALL) -D -m 0644 systemd/dsloc.sysusers $(DESTDIR)/usr/lib/sysusers.d/dsloc.conf
 	$(INSTALL) -D -m 0644 systemd/dsloc.tmpfiles $(DESTDIR)/usr/lib/tmpfiles.d/dsloc.conf
-	$(INSTALL) -D -m 0644 docs/systemd.md $(DESTDIR)$(PREFIX)/share/doc/dsloc/systemd.md
-	@echo "dsloc: installed. Now, as root:"
+	$(INSTALL) -D -m 0644 docs/systemd.md $(DESTDIR)$(DOCDIR)/systemd.md
+	$(INSTALL) -D -m 0644 config/dsloc.toml $(DESTDIR)$(DOCDIR)/dsloc.toml
+	@echo "dsloc: installed. Fill in the devices and the calibration of /etc/dsloc/dsloc.toml"
+	@echo "  (dsloc check-config --config /etc/dsloc/dsloc.toml names what is left), then, as root:"
 	@echo "  systemctl daemon-reload; systemd-sysusers; systemctl enable --now dsloc"
-	@echo "  (logs: journalctl -u dsloc -f; configuration: /etc/dsloc/dsloc.toml)"
+	@echo "  (logs: journalctl -u dsloc -f)"
 
 # Removes what install put in place except the configuration (/etc/dsloc), the state
 # (/var/lib/dsloc) and the user; stop the service first (systemctl disable --now dsloc).
 uninstall:
 	rm -f $(DESTDIR)$(PREFIX)/bin/dsloc $(DESTDIR)$(UNITDIR)/dsloc.service \
 	  $(DESTDIR)/usr/lib/sysusers.d/dsloc.conf $(DESTDIR)/usr/lib/tmpfiles.d/dsloc.conf \
-	  $(DESTDIR)$(PREFIX)/share/doc/dsloc/systemd.md
-	rmdir $(DESTDIR)$(PREFIX)/share/doc/dsloc 2>/dev/null || true
+	  $(DESTDIR)$(DOCDIR)/systemd.md $(DESTDIR)$(DOCDIR)/dsloc.toml
+	rmdir $(DESTDIR)$(DOCDIR) 2>/dev/null || true
 	@echo "dsloc: removed; kept /etc/dsloc, /var/lib/dsloc and the user dsloc. Then: systemctl daemon-reload"

@@ -41,15 +41,17 @@ fn main() -> anyhow::Result<()> {
             }
             // REP-103 at this boundary: metres and radians in the `map` frame.
             let localized = p.flags & PoseStamped::NOT_LOCALIZED == 0;
+            let simulated = p.flags & PoseStamped::SIMULATED != 0;
             println!(
-                "seq {} frame {} x {:.4} m y {:.4} m yaw {:.2}° sd_x {:.1} mm{}",
+                "seq {} frame {} x {:.4} m y {:.4} m yaw {:.2}° sd_x {:.1} mm{}{}",
                 p.sequence,
                 p.frame(),
                 p.x_m,
                 p.y_m,
                 p.yaw_rad.to_degrees(),
                 p.covariance[0].max(0.0).sqrt() * 1e3,
-                if localized { "" } else { " (not localized: dead reckoning)" }
+                if localized { "" } else { " (not localized: dead reckoning)" },
+                if simulated { " (simulated robot)" } else { "" }
             );
             received += 1;
             if count.is_some_and(|n| received >= n) {

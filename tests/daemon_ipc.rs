@@ -281,8 +281,8 @@ fn num(f: &HashMap<String, String>, key: &str, line: &str) -> f64 {
     v
 }
 
-/// Check the pose lines of one subscriber: ≥ 5, consecutive sequence numbers, version 1,
-/// frame map, finite, and the daemon's own printout of the same step (mm / 0.1° there).
+/// Check the pose lines of one subscriber: ≥ 5, consecutive sequence numbers, version 2,
+/// marked simulated, frame map, finite, and the daemon's own printout of the same step (mm / 0.1° there).
 fn check_poses(who: &str, lines: &[String], steps: &[DaemonStep]) {
     assert!(lines.len() >= 5, "{who}: {} poses\n{}", lines.len(), lines.join("\n"));
     let mut last: Option<u64> = None;
@@ -293,7 +293,10 @@ fn check_poses(who: &str, lines: &[String], steps: &[DaemonStep]) {
             assert_eq!(seq, prev + 1, "{who}: sequence numbers not consecutive: {line}");
         }
         last = Some(seq);
-        assert_eq!(f.get("version").map(String::as_str), Some("1"), "{who}: {line}");
+        assert_eq!(f.get("version").map(String::as_str), Some("2"), "{who}: {line}");
+        assert_eq!(f.get("source").map(String::as_str), Some("sim"), "{who}: {line}");
+        let flags: u32 = f["flags"].parse().unwrap();
+        assert_eq!(flags & dsloc::ipc::SIMULATED, dsloc::ipc::SIMULATED, "{who}: {line}");
         assert_eq!(f.get("frame").map(String::as_str), Some("map"), "{who}: {line}");
         let (x, y, yaw) = (num(&f, "x", line), num(&f, "y", line), num(&f, "yaw", line));
         for key in ["sd_x", "sd_yaw", "stamp_ns"] {
@@ -404,7 +407,8 @@ fn echo_step_and_status_follow_the_loop() {
             assert_eq!(n, p + 1, "{line}");
         }
         prev = Some(n);
-        assert!(line.ends_with(" version 1"), "{line}");
+        assert!(line.ends_with(" version 2"), "{line}");
+        assert_eq!(f["source"], "sim", "{line}");
         let d = steps.iter().find(|s| s.step == n).unwrap();
         let words: Vec<&str> = line.split_whitespace().collect();
         let at = words.iter().position(|w| *w == "move").unwrap();
@@ -467,7 +471,11 @@ fn echo_step_and_status_follow_the_loop() {
     assert_eq!(states.last(), Some(&"stopped"), "{}", status_lines.join("\n"));
     let last = fields(status_lines.last().unwrap());
     assert_eq!(last["poses"], STEPS.to_string(), "{}", status_lines.join("\n"));
-    assert!(status_lines.iter().all(|l| l.contains(" version 1 ")), "{}", status_lines.join("\n"));
+    assert!(
+        status_lines.iter().all(|l| l.contains(" version 2 ") && l.contains(" source sim ")),
+        "{}",
+        status_lines.join("\n")
+    );
     let step_of: Vec<u64> =
         status_lines.iter().map(|l| fields(l)["step"].parse().unwrap()).collect();
     assert!(step_of.windows(2).all(|w| w[0] <= w[1]), "steps go back: {step_of:?}");
@@ -563,5 +571,5 @@ fn a_goal_moves_the_robot_and_sigterm_stops_the_daemon() {
     let (x, y) = (num(&end, "x", "last pose"), num(&end, "y", "last pose"));
     assert!((x - 0.6).abs() <= 0.15 && y.abs() <= 0.15, "{}", pose_lines.join("\n"));
     assert!(pose_lines.len() >= 3, "{}", pose_lines.join("\n"));
-    assert_eq!(goal_lines, ["goal 7 go_to x 0.6000 y 0.0000 version 1"]);
+    assert_eq!(goal_lines, ["goal 7 go_to x 0.6000 y 0.0000 version 2"]);
 }

@@ -72,9 +72,9 @@ fn layouts() -> Vec<Layout> {
             move_value: 32, odometry: 40, laser: 64, vision: 176, fused: 288, conflict: 312,
             frame_mass: 328, capture_ms: 344, localize_ms: 352, capture_to_publish_ms: 360,
         }),
-        layout!(StatusReport, 168, {
+        layout!(StatusReport, 176, {
             version: 0, state: 4, step: 8, stamp_ns: 16, poses: 24, faults: 32, has_goal: 40,
-            goals_queued: 44, goal: 48, detail: 72,
+            goals_queued: 44, goal: 48, detail: 72, flags: 168, _reserved: 172,
         }),
         layout!(GoalRequest, 48, {
             version: 0, kind: 4, sequence: 8, x_m: 16, y_m: 24, yaw_rad: 32, use_yaw: 40,
@@ -107,9 +107,9 @@ fn sizes_and_offsets_are_the_documented_ones() {
     // The sizes of the arrays and nested structs, which the tables give as types.
     assert_eq!(size_of::<[u8; 16]>() + 24, offset_of!(PoseStamped, x_m));
     assert_eq!(offset_of!(StepReport, vision) - offset_of!(StepReport, laser), 112);
-    assert_eq!(offset_of!(StatusReport, detail) + 96, size_of::<StatusReport>());
+    assert_eq!(offset_of!(StatusReport, _reserved) + 4, size_of::<StatusReport>());
     assert_eq!(offset_of!(SensorReport, failure) + 64, size_of::<SensorReport>());
-    assert_eq!(IPC_VERSION, 1, "a layout change bumps IPC_VERSION and the `_vN` type names");
+    assert_eq!(IPC_VERSION, 2, "a layout change bumps IPC_VERSION and the `_vN` type names");
 }
 
 #[test]
@@ -118,7 +118,7 @@ fn type_names_are_versioned_and_explicit() {
         ("PoseStamped", "dsloc_PoseStamped_v1"),
         ("SensorReport", "dsloc_SensorReport_v1"),
         ("StepReport", "dsloc_StepReport_v1"),
-        ("StatusReport", "dsloc_StatusReport_v1"),
+        ("StatusReport", "dsloc_StatusReport_v2"),
         ("GoalRequest", "dsloc_GoalRequest_v1"),
         ("FrameHeader", "dsloc_FrameHeader_v1"),
     ];

@@ -16,7 +16,11 @@ Only ``ctypes`` is needed to import this module; ``open_node`` and ``open_servic
 import ctypes
 
 #: Version of the IPC types (``dsloc::ipc::IPC_VERSION``); every sample's ``version`` field.
-IPC_VERSION = 1
+IPC_VERSION = 2
+
+#: ``flags`` bit 1 of PoseStamped, StepReport and StatusReport: the devices are the simulator's
+#: (``devices.backend = "sim"``), so the poses are not a robot's.
+SIMULATED = 2
 
 #: Service settings of ``dsloc::ipc`` (src/ipc/port.rs): a port that creates a service must
 #: create it with these, or the daemon cannot open it afterwards.
@@ -44,6 +48,8 @@ class PoseStamped(ctypes.Structure):
     SIZE = 136
     #: ``flags`` bit 0: the step's localization failed; the pose is dead reckoning.
     NOT_LOCALIZED = 1
+    #: ``flags`` bit 1: a simulated run.
+    SIMULATED = SIMULATED
 
     _fields_ = [
         ("version", ctypes.c_uint32),
@@ -95,11 +101,12 @@ class StepReport(ctypes.Structure):
     SERVICE = "dsloc/step"
     SIZE = 368
     NOT_LOCALIZED = 1
+    SIMULATED = SIMULATED
     MOVE_NONE, MOVE_TRANSLATE, MOVE_ROTATE = 0, 1, 2
 
     _fields_ = [
         ("version", ctypes.c_uint32),
-        ("flags", ctypes.c_uint32),  # bit 0: not localized
+        ("flags", ctypes.c_uint32),  # bit 0: not localized, bit 1: simulated
         ("step", ctypes.c_uint64),
         ("stamp_ns", ctypes.c_uint64),
         ("move_kind", ctypes.c_uint32),  # 0 none, 1 translate (m), 2 rotate (rad)
@@ -136,10 +143,12 @@ DAEMON_STATES = (
 
 
 class StatusReport(ctypes.Structure):
-    """``dsloc/status``: the daemon's state, published on every transition. 168 bytes."""
+    """``dsloc/status``: the daemon's state, published on every transition. 176 bytes."""
 
     SERVICE = "dsloc/status"
-    SIZE = 168
+    SIZE = 176
+    #: ``flags`` bit 1: a simulated run.
+    SIMULATED = SIMULATED
 
     _fields_ = [
         ("version", ctypes.c_uint32),
@@ -152,11 +161,13 @@ class StatusReport(ctypes.Structure):
         ("goals_queued", ctypes.c_uint32),
         ("goal", ctypes.c_double * 3),  # x, y m; yaw rad (when has_goal)
         ("detail", ctypes.c_uint8 * 96),  # NUL-padded ASCII
+        ("flags", ctypes.c_uint32),  # bit 1: simulated
+        ("_reserved", ctypes.c_uint32),
     ]
 
     @classmethod
     def type_name(cls) -> str:
-        return "dsloc_StatusReport_v1"
+        return "dsloc_StatusReport_v2"
 
     def state_name(self) -> str:
         if self.state < len(DAEMON_STATES):

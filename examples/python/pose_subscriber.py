@@ -5,7 +5,8 @@
     python3 examples/python/pose_subscriber.py [--prefix P] [--count N] [--timeout S]
 
 One line per pose, like ``dsloc echo pose``:
-``seq N stamp_ns N frame map x M y M yaw RAD flags F sd_x M sd_yaw RAD version V``.
+``seq N stamp_ns N frame map x M y M yaw RAD flags F source sim|robot sd_x M sd_yaw RAD
+version V`` (``source sim``: the pose comes from a simulated run, flag bit 1).
 Exit status 0 after ``--count`` poses (or on SIGINT / SIGTERM), 1 on ``--timeout``.
 
 The service keeps no history: only poses published after the subscriber exists arrive. The
@@ -29,6 +30,11 @@ except ImportError as e:  # pragma: no cover - depends on the environment
         f"pose_subscriber: the iceoryx2 package is missing ({e}): "
         "pip install iceoryx2==0.10.0, or run `make pyvenv` and use target/pyvenv/bin/python"
     )
+
+
+def source(flags: int) -> str:
+    """``sim`` when the simulated flag is set, else ``robot``."""
+    return "sim" if flags & dsloc_ipc.SIMULATED else "robot"
 
 
 def main() -> int:
@@ -67,7 +73,7 @@ def main() -> int:
                 print(
                     f"seq {pose.sequence} stamp_ns {pose.stamp_ns} frame {pose.frame()} "
                     f"x {pose.x_m:.4f} y {pose.y_m:.4f} yaw {pose.yaw_rad:.5f} "
-                    f"flags {pose.flags} sd_x {math.sqrt(max(pose.covariance[0], 0.0)):.5f} "
+                    f"flags {pose.flags} source {source(pose.flags)} sd_x {math.sqrt(max(pose.covariance[0], 0.0)):.5f} "
                     f"sd_yaw {math.sqrt(max(pose.covariance[8], 0.0)):.6f} "
                     f"version {pose.version}",
                     flush=True,

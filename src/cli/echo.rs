@@ -4,7 +4,9 @@
 //! The subscriber sees only what is published after it connected (the services keep no
 //! history). Resources are owner-only: run it as the daemon's user (docs/systemd.md).
 
-use crate::ipc::{GoalRequest, Ipc, PoseStamped, SensorReport, StatusReport, StepReport, Topic};
+use crate::ipc::{
+    GoalRequest, Ipc, PoseStamped, SensorReport, StatusReport, StepReport, Topic, SIMULATED,
+};
 use std::time::{Duration, Instant};
 
 #[derive(Debug, clap::Args)]
@@ -74,10 +76,20 @@ fn echo<T: Topic>(args: &EchoArgs, what: &str, line: fn(&T) -> String) -> anyhow
     Ok(())
 }
 
-/// `seq N stamp_ns N frame F x M y M yaw RAD flags N sd_x M sd_yaw RAD version N`
+/// `sim` when `flags` has the simulated bit (a simulated run), else `robot`.
+fn source(flags: u32) -> &'static str {
+    if flags & SIMULATED != 0 {
+        "sim"
+    } else {
+        "robot"
+    }
+}
+
+/// `seq N stamp_ns N frame F x M y M yaw RAD flags N source sim|robot sd_x M sd_yaw RAD
+/// version N`
 fn pose_line(p: &PoseStamped) -> String {
     format!(
-        "seq {} stamp_ns {} frame {} x {:.4} y {:.4} yaw {:.5} flags {} sd_x {:.5} sd_yaw {:.6} version {}",
+        "seq {} stamp_ns {} frame {} x {:.4} y {:.4} yaw {:.5} flags {} source {} sd_x {:.5} sd_yaw {:.6} version {}",
         p.sequence,
         p.stamp_ns,
         p.frame(),
@@ -85,6 +97,7 @@ fn pose_line(p: &PoseStamped) -> String {
         p.y_m,
         p.yaw_rad,
         p.flags,
+        source(p.flags),
         p.covariance[0].sqrt(),
         p.covariance[8].sqrt(),
         p.version,
@@ -106,7 +119,7 @@ fn sensor_cell(s: &SensorReport) -> String {
     }
 }
 
-/// `step N flags F move KIND VALUE odometry X Y YAW | laser ... | vision ... | fused ... |
+/// `step N flags F source S move KIND VALUE odometry X Y YAW | laser ... | vision ... | fused ... |
 /// K TZ TH m(Θ) TZ TH | capture_ms .. localize_ms .. capture_to_publish_ms .. version N`
 fn step_line(r: &StepReport) -> String {
     let mv = match r.move_kind {
@@ -121,9 +134,10 @@ fn step_line(r: &StepReport) -> String {
         "none".to_string()
     };
     format!(
-        "step {} flags {} move {mv} odometry {:.4} {:.4} {:.5} | laser {} | vision {} | fused {fused} | K {:.4} {:.4} m(Θ) {:.4} {:.4} | capture_ms {:.1} localize_ms {:.1} capture_to_publish_ms {:.1} version {}",
+        "step {} flags {} source {} move {mv} odometry {:.4} {:.4} {:.5} | laser {} | vision {} | fused {fused} | K {:.4} {:.4} m(Θ) {:.4} {:.4} | capture_ms {:.1} localize_ms {:.1} capture_to_publish_ms {:.1} version {}",
         r.step,
         r.flags,
+        source(r.flags),
         r.odometry[0],
         r.odometry[1],
         r.odometry[2],
@@ -140,7 +154,7 @@ fn step_line(r: &StepReport) -> String {
     )
 }
 
-/// `state NAME step N poses N faults N goal (none | x M y M yaw RAD) queued N stamp_ns N
+/// `state NAME source S step N poses N faults N goal (none | x M y M yaw RAD) queued N stamp_ns N
 /// version N detail "TEXT"`
 fn status_line(s: &StatusReport) -> String {
     let state = match s.daemon_state() {
@@ -153,7 +167,8 @@ fn status_line(s: &StatusReport) -> String {
         "none".to_string()
     };
     format!(
-        "state {state} step {} poses {} faults {} goal {goal} queued {} stamp_ns {} version {} detail {:?}",
+        "state {state} source {} step {} poses {} faults {} goal {goal} queued {} stamp_ns {} version {} detail {:?}",
+        source(s.flags),
         s.step,
         s.poses,
         s.faults,

@@ -8,11 +8,13 @@
 //! steps, right before it enters `capture`, and every 20 ms while `idle`. So this command
 //! refuses to send when no process has the service open under the prefix, and after sending it
 //! keeps its publisher until `dsloc/status` shows the daemon took the goal: a `capture`
-//! transition, or 100 ms after an `idle` one; `stopped` means it was lost. Then it stays
+//! transition, or 100 ms after an `idle` one; `stopped` means it was lost, a `goal N refused`
+//! note that the daemon refused it (too far from the robot, say). Then it stays
 //! 200 ms more for other subscribers (`dsloc echo goal`, polling every 10 ms). Without either
 //! within `--wait` seconds (an idle daemon makes no transition on a cancel, a long move none
 //! until it ends) it ends with a warning.
 
+use crate::daemon::refusal_reason;
 use crate::ipc::{DaemonState, GoalRequest, Ipc, StatusReport, TopicSubscriber, GOAL_SERVICE};
 use anyhow::Context;
 use dsloc_hal::Pose2;
@@ -131,6 +133,9 @@ pub(super) fn run(args: &GoalArgs) -> anyhow::Result<()> {
         Taken::Stopped => anyhow::bail!(
             "goal {sequence}: the daemon stopped before taking it (its state went to stopped)"
         ),
+        Taken::Refused(why) => {
+            anyhow::bail!("goal {sequence}: {what}: refused by the daemon: {why}")
+        }
     }
 }
 
@@ -144,6 +149,8 @@ enum Taken {
     Interrupted,
     /// The daemon stopped first.
     Stopped,
+    /// The daemon refused it (its status note says why).
+    Refused(String),
 }
 
 /// Watch the daemon's status until it has taken the goal (see the module's comment).
@@ -160,6 +167,9 @@ fn taken(
             return Ok(Taken::Interrupted);
         }
         while let Some(s) = status.try_receive()? {
+            if let Some(why) = refusal_reason(s.detail(), request.sequence) {
+                return Ok(Taken::Refused(why.to_string()));
+            }
             match s.daemon_state() {
                 Some(DaemonState::Capture) if shows(&s, request) => {
                     return Ok(Taken::Yes(DaemonState::Capture))

@@ -43,7 +43,12 @@ pub(super) fn run(args: &ReplayArgs) -> anyhow::Result<()> {
             }
         );
         if args.verbose || (s.recorded.is_some() && !s.identical()) {
-            bar.println(line);
+            // A hidden bar (not a terminal: a pipe, a CI log) drops what it is asked to print.
+            if bar.is_hidden() {
+                println!("{line}");
+            } else {
+                bar.println(line);
+            }
         }
     })?;
     bar.finish_and_clear();

@@ -6,6 +6,7 @@
 
 mod error;
 mod include;
+mod robot;
 mod validate;
 
 pub use error::{ConfigError, Problem};
@@ -148,34 +149,46 @@ impl Config {
     /// with the fragments it includes merged over it.
     pub fn from_toml_str(text: &str, path: &Path) -> Result<Config, ConfigError> {
         let table: toml::Table = error::parse_toml(text, path)?;
-        let mut config: Config = match include::includes(&table, path)? {
-            None => error::parse_toml(text, path)?,
+        let (mut config, merged): (Config, toml::Table) = match include::includes(&table, path)? {
+            None => (error::parse_toml(text, path)?, table),
             Some(files) => Config::merged(table, &files, text, path)?,
         };
         config.source = Some(path.to_path_buf());
-        let problems = validate::validate(&config);
+        let mut problems = validate::validate(&config);
+        if config.devices.backend == Backend::Linux {
+            problems.extend(robot::unset_robot_keys(&merged));
+        }
         if !problems.is_empty() {
             return Err(ConfigError::Invalid { path: path.to_path_buf(), problems });
         }
         Ok(config)
     }
 
-    /// The configuration of `table` (the text `text` of `path`) with `files` merged over it.
+    /// The configuration of `table` (the text `text` of `path`) with `files` merged over it,
+    /// and the merged table.
     fn merged(
         mut table: toml::Table,
         files: &[PathBuf],
         text: &str,
         path: &Path,
-    ) -> Result<Config, ConfigError> {
+    ) -> Result<(Config, toml::Table), ConfigError> {
         let fragments = include::read_fragments(files)?;
         for f in &fragments {
             include::merge(&mut table, f.table());
         }
-        serde_path_to_error::deserialize(toml::Value::Table(table)).map_err(|e| {
-            let key = e.path().to_string();
-            let key = if key == "." { "(top level)".into() } else { key };
-            include::merged_error(&fragments, path, text, key, e.inner().message().trim().into())
-        })
+        let config =
+            serde_path_to_error::deserialize(toml::Value::Table(table.clone())).map_err(|e| {
+                let key = e.path().to_string();
+                let key = if key == "." { "(top level)".into() } else { key };
+                include::merged_error(
+                    &fragments,
+                    path,
+                    text,
+                    key,
+                    e.inner().message().trim().into(),
+                )
+            })?;
+        Ok((config, table))
     }
 
     /// A path from the file, resolved against the file's folder.

@@ -2,6 +2,7 @@
 //! services, and the pieces it is made of.
 
 mod capture;
+mod goal_request;
 mod localizer;
 mod mission;
 mod params;
@@ -11,6 +12,9 @@ mod run;
 mod supervisor;
 
 pub use capture::CaptureStartError;
+pub use goal_request::{
+    check_goal_request, refusal_note, refusal_reason, GoalCommand, GoalRefused,
+};
 pub use localizer::{gated_evidence, step_evidence, Frames, Localized, Localizer, StepEvidence};
 pub use mission::{Goal, Mission, Next};
 pub use params::{parse_move, DaemonParams, RouteParams, Waypoint};

@@ -34,6 +34,8 @@ pub struct DaemonParams {
     pub stall_timeout_s: f64,
     /// How often the controller hears a heartbeat while the base stands, ms.
     pub heartbeat_interval_ms: u64,
+    /// Goals on `dsloc/goal` farther than this from the robot's pose are refused, m.
+    pub max_goal_distance_m: f64,
 }
 
 impl Default for DaemonParams {
@@ -50,6 +52,7 @@ impl Default for DaemonParams {
             reconnect_max_ms: 5000,
             stall_timeout_s: 10.0,
             heartbeat_interval_ms: 200,
+            max_goal_distance_m: 50.0,
         }
     }
 }
@@ -142,6 +145,11 @@ impl DaemonParams {
             "heartbeat_interval_ms",
             (1..=CONTROLLER_WATCHDOG_MS / 2).contains(&self.heartbeat_interval_ms),
             "must be between 1 and half the controller watchdog (250 ms)",
+        );
+        p.check(
+            "max_goal_distance_m",
+            pos(self.max_goal_distance_m) && self.max_goal_distance_m <= 10_000.0,
+            "must be > 0 and at most 10000 m",
         );
         p.into_vec()
     }

@@ -2,14 +2,15 @@
 //! state beside it. The robot moves only after a trusted localization; on any error it stands.
 
 use super::capture::{Camera, CaptureThread};
+use super::goal_request::{check_goal_request, refusal_note, GoalCommand};
 use super::localizer::{Frames, Localizer};
 use super::mission::{Goal, Mission, Next};
 use super::supervisor::{Health, Keepers, Limits};
-use crate::config::Config;
+use crate::config::{Backend, Config};
 use crate::devices::{self, Devices, Wheel};
 use crate::ipc::{
     DaemonState, GoalRequest, Ipc, PoseStamped, StatusReport, StepReport, TopicPublisher,
-    TopicSubscriber, IPC_VERSION,
+    TopicSubscriber,
 };
 use crate::planner::check_move;
 use crate::record::Recorder;
@@ -97,6 +98,9 @@ struct Daemon<'a> {
     /// The simulator, kept alive while the loop runs; its ground truth is recorded each step
     /// (`/truth/pose`) for calibration, and never seen by the localization.
     sim: Option<devices::SimRobot>,
+    /// [`crate::ipc::SIMULATED`] on a simulated robot, else 0: every pose, step report and
+    /// status says which it is.
+    simulated: u32,
     step: u64,
     poses: u64,
     faults: u64,
@@ -118,6 +122,13 @@ impl<'a> Daemon<'a> {
         let stereo_size =
             (config.calibration.stereo.left.width, config.calibration.stereo.left.height);
         let Devices { laser, stereo, wheel, sim } = devices;
+        let simulated = config.devices.backend == Backend::Sim || sim.is_some();
+        if simulated {
+            tracing::warn!(
+                "SIMULATED robot (devices.backend = \"sim\"): the poses are the simulator's; \
+                 every pose, step report and status carries the simulated flag"
+            );
+        }
         // A shutdown request stops a running move at once.
         wheel.with(|w| w.set_abort(options.shutdown.clone()))?;
         let localizer = Localizer::new(config)?;
@@ -141,6 +152,7 @@ impl<'a> Daemon<'a> {
             recorder,
             health: Health::new(),
             sim,
+            simulated: if simulated { crate::ipc::SIMULATED } else { 0 },
             step: 0,
             poses: 0,
             faults: 0,
@@ -157,7 +169,14 @@ impl<'a> Daemon<'a> {
     fn enter(&mut self, state: DaemonState, detail: &str, observer: &mut dyn Observer) {
         self.state = state;
         self.health.enter(state);
+        self.publish_status(detail, observer);
+    }
+
+    /// Publish the current state with `detail` (a transition, or a note such as a refused goal).
+    fn publish_status(&mut self, detail: &str, observer: &mut dyn Observer) {
+        let state = self.state;
         let mut s = StatusReport::new(state, self.step, clock::now().0, detail);
+        s.flags = self.simulated;
         s.poses = self.poses;
         s.faults = self.faults;
         s.goals_queued = self.mission.queued() as u32;
@@ -188,48 +207,42 @@ impl<'a> Daemon<'a> {
         observer.status(&s);
     }
 
-    /// Goals received since the last look.
-    fn take_goals(&mut self) {
+    /// Goals received since the last look; a refused one is logged and noted in the status.
+    fn take_goals(&mut self, observer: &mut dyn Observer) {
         loop {
-            match self.goals_in.try_receive() {
-                Ok(Some(g)) if g.version != IPC_VERSION => {
-                    tracing::warn!(
-                        "goal {} ignored: IPC version {} (expected {IPC_VERSION})",
-                        g.sequence,
-                        g.version
-                    )
-                }
-                Ok(Some(g)) if g.kind == GoalRequest::CANCEL => {
-                    tracing::info!("goal {}: cancel every goal", g.sequence);
-                    self.mission.cancel();
-                }
-                Ok(Some(g))
-                    if g.kind == GoalRequest::GO_TO
-                        && [g.x_m, g.y_m, g.yaw_rad].iter().all(|v| v.is_finite()) =>
-                {
-                    let pose = g.pose();
-                    tracing::info!(
-                        "goal {}: go to x {:.3} m, y {:.3} m{}",
-                        g.sequence,
-                        g.x_m,
-                        g.y_m,
-                        if g.use_yaw == 1 {
-                            format!(", yaw {:.1}°", g.yaw_rad.to_degrees())
-                        } else {
-                            String::new()
-                        }
-                    );
-                    self.mission.push(Goal::Pose { pose, use_heading: g.use_yaw == 1 });
-                }
-                Ok(Some(g)) => tracing::warn!(
-                    "goal {} ignored: kind {} or values not valid",
-                    g.sequence,
-                    g.kind
-                ),
+            let request = match self.goals_in.try_receive() {
+                Ok(Some(request)) => request,
                 Ok(None) => return,
                 Err(e) => {
                     tracing::warn!("{e}");
                     return;
+                }
+            };
+            let (robot, _) = self.localizer.pose();
+            let limit = self.config.daemon.max_goal_distance_m;
+            match check_goal_request(&request, &robot, limit) {
+                Ok(GoalCommand::Cancel) => {
+                    tracing::info!("goal {}: cancel every goal", request.sequence);
+                    self.mission.cancel();
+                }
+                Ok(GoalCommand::GoTo(goal)) => {
+                    tracing::info!(
+                        "goal {}: go to x {:.3} m, y {:.3} m{}",
+                        request.sequence,
+                        request.x_m,
+                        request.y_m,
+                        if request.use_yaw == 1 {
+                            format!(", yaw {:.1}°", request.yaw_rad.to_degrees())
+                        } else {
+                            String::new()
+                        }
+                    );
+                    self.mission.push(goal);
+                }
+                Err(refused) => {
+                    let detail = refusal_note(request.sequence, &refused);
+                    tracing::warn!("{detail}");
+                    self.publish_status(&detail, observer);
                 }
             }
         }
@@ -263,7 +276,7 @@ impl<'a> Daemon<'a> {
             if self.options.max_steps.is_some_and(|n| self.step >= n) {
                 return Ok(false);
             }
-            self.take_goals();
+            self.take_goals(observer);
             self.enter(DaemonState::Capture, "", observer);
             let t0 = Instant::now();
             let frames = self.capture();
@@ -360,9 +373,9 @@ impl<'a> Daemon<'a> {
     }
 
     /// Stand until a goal arrives (true) or a shutdown request (false).
-    fn wait_for_goal(&mut self, _observer: &mut dyn Observer) -> bool {
+    fn wait_for_goal(&mut self, observer: &mut dyn Observer) -> bool {
         while !self.stopping() {
-            self.take_goals();
+            self.take_goals(observer);
             if self.mission.current().is_some() {
                 return true;
             }

@@ -22,8 +22,13 @@ pub use pose::{PosePublisher, PoseStamped, PoseSubscriber, POSE_SERVICE};
 pub use status::{DaemonState, StatusReport, STATUS_SERVICE};
 pub use step::{SensorReport, StepReport, STEP_SERVICE};
 
-/// Version of the IPC types; bumped on any layout change.
-pub const IPC_VERSION: u32 = 1;
+/// Version of the IPC types; bumped on any layout change (2: the status has flags, and every
+/// pose, step report and status of a simulated run carries [`SIMULATED`]).
+pub const IPC_VERSION: u32 = 2;
+
+/// Flag bit 1 of `PoseStamped`, `StepReport` and `StatusReport`: the devices are the
+/// simulator's (`devices.backend = "sim"`), so the poses are not a robot's.
+pub const SIMULATED: u32 = 1 << 1;
 
 /// A fixed-size type published on one service.
 pub trait Topic: Copy + std::fmt::Debug + iceoryx2::prelude::ZeroCopySend + Send + 'static {

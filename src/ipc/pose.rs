@@ -17,7 +17,7 @@ pub const POSE_SERVICE: &str = "dsloc/pose";
 pub struct PoseStamped {
     /// [`IPC_VERSION`] of the sender.
     pub version: u32,
-    /// Status flags: bit 0 = the pose comes from a failed localization (dead reckoning).
+    /// Flags: bit 0 [`Self::NOT_LOCALIZED`], bit 1 [`Self::SIMULATED`].
     pub flags: u32,
     /// Counts the poses published since the daemon started.
     pub sequence: u64,
@@ -37,6 +37,8 @@ pub struct PoseStamped {
 impl PoseStamped {
     /// Flag: the pose was not localized (the step's localization failed).
     pub const NOT_LOCALIZED: u32 = 1;
+    /// Flag: the devices are the simulator's (`devices.backend = "sim"`), not a robot's.
+    pub const SIMULATED: u32 = super::SIMULATED;
 
     /// From a map-frame pose in mm and rad, and its covariance in mm² / rad².
     pub fn new(

@@ -54,10 +54,10 @@ impl DaemonState {
     }
 }
 
-/// The daemon's status. `#[repr(C)]`; 168 bytes.
+/// The daemon's status. `#[repr(C)]`; 176 bytes.
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
 #[repr(C)]
-#[type_name("dsloc_StatusReport_v1")]
+#[type_name("dsloc_StatusReport_v2")]
 pub struct StatusReport {
     /// [`IPC_VERSION`] of the sender.
     pub version: u32,
@@ -77,11 +77,17 @@ pub struct StatusReport {
     /// Goals left after this one (route waypoints and received goals).
     pub goals_queued: u32,
     pub goal: [f64; 3],
-    /// What the state is about: the fault, the refused move, the goal reached; NUL-padded ASCII.
+    /// What the state is about: the fault, the refused move or goal; NUL-padded ASCII.
     pub detail: [u8; 96],
+    /// Flags: bit 1 [`Self::SIMULATED`] (bit 0 is unused, as the pose's "not localized").
+    pub flags: u32,
+    pub _reserved: u32,
 }
 
 impl StatusReport {
+    /// Flag: the devices are the simulator's, not a robot's.
+    pub const SIMULATED: u32 = super::SIMULATED;
+
     /// The state, if the wire value is known.
     pub fn daemon_state(&self) -> Option<DaemonState> {
         DaemonState::from_wire(self.state)
@@ -105,6 +111,8 @@ impl StatusReport {
             goals_queued: 0,
             goal: [0.0; 3],
             detail: text::fixed(detail),
+            flags: 0,
+            _reserved: 0,
         }
     }
 }

@@ -69,7 +69,7 @@ impl SensorReport {
 pub struct StepReport {
     /// [`IPC_VERSION`] of the sender.
     pub version: u32,
-    /// Bit 0: not localized (the fusion failed; the robot did not move on it).
+    /// Flags: bit 0 [`Self::NOT_LOCALIZED`], bit 1 [`Self::SIMULATED`].
     pub flags: u32,
     /// Steps localized since the daemon started (the first view is step 0).
     pub step: u64,
@@ -98,8 +98,10 @@ pub struct StepReport {
 }
 
 impl StepReport {
-    /// Flag: the fusion gave no pose.
+    /// Flag: the fusion gave no pose (the robot did not move on it).
     pub const NOT_LOCALIZED: u32 = 1;
+    /// Flag: the devices are the simulator's, not a robot's.
+    pub const SIMULATED: u32 = super::SIMULATED;
 
     /// A report of step `step` after `mv` (none for the first view), before the fusion and
     /// the timings are filled in.

@@ -34,9 +34,10 @@ impl Daemon<'_> {
         };
         let mut report = step_report(self.step, stamp.0, moved, localized);
         report.capture_ms = capture_time.as_secs_f64() * 1e3;
-        if let Err(e) =
-            self.pose_out.publish(pose_stamped(self.poses, stamp.0, &pose, &covariance, accepted))
-        {
+        report.flags |= self.simulated;
+        let mut stamped = pose_stamped(self.poses, stamp.0, &pose, &covariance, accepted);
+        stamped.flags |= self.simulated;
+        if let Err(e) = self.pose_out.publish(stamped) {
             tracing::warn!("{e}");
         }
         self.poses += 1;
