@@ -113,4 +113,6 @@ fn goals_out_of_bounds_are_refused_across_processes() {
     assert_eq!(code.code(), Some(0), "{}", daemon.output());
     daemon.drain();
     assert!(daemon.stderr_text().contains("SIMULATED robot"), "{}", daemon.output());
+    // Into a pipe, without NO_COLOR: plain text, no ANSI escapes.
+    assert!(!daemon.output().contains('\u{1b}'), "{:?}", daemon.stderr_text());
 }
