@@ -18,7 +18,7 @@
 //! | `/stereo/frame` | `dsloc.StereoFrame` (json) | seq and both images' stamps |
 //! | `/stereo/left`, `/stereo/right` | `foxglove.RawImage` (protobuf) | the pair, `mono8` |
 //! | `/odometry` | `dsloc.Odometry` (json) | the commanded move and what the encoders measured |
-//! | `/pose/exact` | `dsloc.Pose` (json) | a pose in the robot's units (mm, rad) and its flags |
+//! | `/pose/exact` | `dsloc.Pose` (json) | a pose in the robot's units (mm, rad) and its flags (as `dsloc/pose`'s: bit 0 not localized, bit 1 simulated) |
 //! | `/pose` | `foxglove.PoseInFrame` (protobuf) | the same pose in frame `map`, metres (REP-103) |
 //! | `/tf` | `foxglove.FrameTransform` (protobuf) | the same pose as the transform `map` → `base_link` |
 //! | `/laser/points` | `foxglove.PointCloud` (protobuf) | a laser profile in frame `base_link`, metres |

@@ -65,7 +65,8 @@ impl Daemon<'_> {
                 let points: Vec<(f64, f64)> = p.points.iter().map(|q| (q.z_mm, q.y_mm)).collect();
                 rec.laser_points(stamp, &points)?;
             }
-            rec.pose(stamp, &pose, if accepted { 0 } else { PoseStamped::NOT_LOCALIZED })?;
+            let flags = if accepted { 0 } else { PoseStamped::NOT_LOCALIZED };
+            rec.pose(stamp, &pose, flags | self.simulated)?;
             rec.flush()?;
         }
         Ok(())
