@@ -19,6 +19,7 @@ pub mod ipc;
 pub mod laser;
 pub mod map;
 pub mod notify;
+pub mod output;
 pub mod planner;
 pub mod record;
 pub mod safety;

@@ -4,6 +4,7 @@
 //! (a camera's mount from a board at a measured pose); the logic is in
 //! `crate::calibrate`.
 
+use super::wrote::count;
 use crate::calibrate::{
     calibrate_stereo_dir, default_board_poses, fragment, render_board_views, write_pairs,
     Dictionary, Pattern, StereoCalibParams, StereoCalibReport,
@@ -163,6 +164,7 @@ pub(super) fn parse_board(text: &str) -> anyhow::Result<(u32, u32)> {
 }
 
 fn stereo(args: &StereoArgs) -> anyhow::Result<()> {
+    prepare_fragment(args.out.as_deref())?;
     let (cols, rows) = parse_board(&args.board)?;
     let mut params = StereoCalibParams::new(cols, rows, args.square);
     params.min_views = args.min_views;
@@ -176,12 +178,18 @@ fn stereo(args: &StereoArgs) -> anyhow::Result<()> {
     write_fragment(args.out.as_deref(), &text)
 }
 
-/// Write a configuration fragment to `out`, or print it when there is none.
+/// Make the folder of the fragment `out` ready (when given), before any image is read.
+fn prepare_fragment(out: Option<&Path>) -> anyhow::Result<()> {
+    Ok(out.map(crate::output::prepare_file).transpose().map(|_| ())?)
+}
+
+/// Write a configuration fragment to `out` (made ready by [`prepare_fragment`]), or print it
+/// when there is none.
 fn write_fragment(out: Option<&Path>, text: &str) -> anyhow::Result<()> {
     match out {
         Some(out) => {
             std::fs::write(out, text).with_context(|| format!("{}", out.display()))?;
-            println!("wrote {}", out.display());
+            super::wrote::file(out, "");
         }
         None => print!("\n{text}"),
     }
@@ -221,6 +229,7 @@ fn print_report(r: &StereoCalibReport) {
 
 fn sim_views(args: &SimViewsArgs) -> anyhow::Result<()> {
     let config = Config::load(&args.config)?;
+    crate::output::prepare_folder(&args.out)?;
     let (cols, rows) = parse_board(&args.board)?;
     let board = BoardSpec {
         marker_mm: args.charuco,
@@ -234,7 +243,8 @@ fn sim_views(args: &SimViewsArgs) -> anyhow::Result<()> {
         .map_err(anyhow::Error::msg)?;
     let written =
         write_pairs(&args.out, &views).with_context(|| format!("{}", args.out.display()))?;
-    println!("wrote {} images of {} views to {}", written.len(), views.len(), args.out.display());
+    let what = format!("{}, {}", count(views.len(), "view"), count(written.len(), "image"));
+    super::wrote::folder(&args.out, &written, &what);
     Ok(())
 }
 

@@ -40,6 +40,8 @@ pub(super) struct CalibrateErrorsArgs {
 
 pub(super) fn run(args: &CalibrateErrorsArgs) -> anyhow::Result<()> {
     let config = Config::load(&args.config)?;
+    // Before the trials: a fragment that cannot be written costs nothing.
+    crate::output::prepare_file(&args.out)?;
     let start = Instant::now();
     let samples = match &args.recording {
         Some(path) => {
@@ -77,12 +79,10 @@ pub(super) fn run(args: &CalibrateErrorsArgs) -> anyhow::Result<()> {
     )?;
     let secs = SystemTime::now().duration_since(SystemTime::UNIX_EPOCH).map_or(0, |d| d.as_secs());
     let text = fragment(&cal, &samples, &date_of_unix_seconds(secs));
-    if let Some(dir) = args.out.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
-    }
     std::fs::write(&args.out, text).with_context(|| format!("writing {}", args.out.display()))?;
     println!("from {}", samples.source);
     print!("{}", summary(&cal));
-    println!("wrote {} ({:.1} s)", args.out.display(), start.elapsed().as_secs_f64());
+    println!("fitted in {:.1} s", start.elapsed().as_secs_f64());
+    super::wrote::file(&args.out, "");
     Ok(())
 }

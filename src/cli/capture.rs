@@ -2,6 +2,7 @@
 //! from the configured cameras (V4L2 or the simulator, opened as the daemon opens them); the
 //! saving is in `crate::calibrate::capture`.
 
+use super::wrote::count;
 use crate::calibrate::{
     board_for_view, board_view_cameras, capture_view, prepare_capture_dir, CaptureError,
 };
@@ -57,10 +58,12 @@ pub(super) fn run(args: &CaptureArgs) -> anyhow::Result<()> {
         .map(|m| crate::daemon::parse_move(m).map_err(|e| anyhow::anyhow!("--moves: {e}")))
         .collect::<anyhow::Result<Vec<Move>>>()?;
     let config = Config::load(&args.config)?;
+    let dir = &args.calibration;
+    // Before the devices open: a folder that cannot take the views costs nothing.
+    crate::output::prepare_folder(dir)?;
+    prepare_capture_dir(dir)?;
     let mut devices = crate::devices::open(&config)
         .with_context(|| format!("opening the devices of {}", args.config.display()))?;
-    let dir = &args.calibration;
-    prepare_capture_dir(dir)?;
     if !moves.is_empty() {
         return sequence::capture_sequence(&config, &mut devices, dir, &moves, args.interval_s);
     }
@@ -73,6 +76,7 @@ pub(super) fn run(args: &CaptureArgs) -> anyhow::Result<()> {
     );
     // The simulator's cameras per board shown (see `board_view_cameras`).
     let mut board_cameras: HashMap<usize, (SimStereoCamera, SimLaserCamera)> = HashMap::new();
+    let mut files = Vec::new();
     for view in 0..args.views {
         if view > 0 {
             wait(view, args.interval_s)?;
@@ -95,7 +99,10 @@ pub(super) fn run(args: &CaptureArgs) -> anyhow::Result<()> {
         };
         let names: Vec<String> = written.iter().map(|p| p.display().to_string()).collect();
         println!("view {view}: {}", names.join(", "));
+        files.extend(written);
     }
+    let what = format!("{}, {}", count(args.views, "view"), count(files.len(), "image"));
+    super::wrote::folder(dir, &files, &what);
     Ok(())
 }
 

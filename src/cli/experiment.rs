@@ -43,6 +43,7 @@ pub(super) struct ExperimentArgs {
 
 pub(super) fn run(args: &ExperimentArgs) -> anyhow::Result<()> {
     let config = Config::load(&args.config)?;
+    crate::output::prepare_folder(&args.out)?;
     let world_path = args.world.clone().unwrap_or_else(|| config.world_path());
     let world = WorldText::read(&world_path)?;
     let mut moves = parse_route(&args.moves)?;
@@ -65,7 +66,8 @@ pub(super) fn run(args: &ExperimentArgs) -> anyhow::Result<()> {
     let report = run_experiment(&params, &args.out)
         .with_context(|| format!("experiment {}", args.name.name()))?;
     print!("{}", report.summary);
-    println!("wrote {} and {}", report.csv.display(), report.png.display());
     println!("{} trials, {:.1} s", args.trials, start.elapsed().as_secs_f64());
+    super::wrote::file(&report.csv, "");
+    super::wrote::file(&report.png, "");
     Ok(())
 }

@@ -18,6 +18,7 @@ mod run;
 mod scanmatch;
 mod sim_pairs;
 mod vision;
+mod wrote;
 
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;

@@ -43,8 +43,7 @@ pub(super) fn run(args: &RenderArgs) -> anyhow::Result<()> {
     let world = World::load(&world_path)?;
     let cal = &config.calibration;
     let sim = &config.sim;
-    std::fs::create_dir_all(&args.out)
-        .with_context(|| format!("cannot create {}", args.out.display()))?;
+    crate::output::prepare_folder(&args.out)?;
 
     let (on, off) = laser::render_laser(&world, &cal.laser, &sim.laser, &args.pose, 0);
     let (left, right) = stereo::render_stereo(&world, &cal.stereo, &sim.stereo, &args.pose, 0)
@@ -67,14 +66,17 @@ pub(super) fn run(args: &RenderArgs) -> anyhow::Result<()> {
     let top_path = args.out.join("top.png");
     top.save(&top_path).with_context(|| format!("cannot write {}", top_path.display()))?;
 
+    let mut names: Vec<&str> = written.iter().map(|(n, _)| *n).collect();
+    names.push("top.png");
     println!(
-        "rendered {} at Z={:.0} mm Y={:.0} mm θ={:.1}° into {}: {} top.png",
+        "rendered {} at Z={:.0} mm Y={:.0} mm θ={:.1}°: {}",
         world_path.display(),
         args.pose.z_mm,
         args.pose.y_mm,
         args.pose.theta_rad.to_degrees(),
-        args.out.display(),
-        written.iter().map(|(n, _)| *n).collect::<Vec<_>>().join(" "),
+        names.join(" "),
     );
+    let files: Vec<PathBuf> = names.iter().map(|n| args.out.join(n)).collect();
+    super::wrote::folder(&args.out, &files, &super::wrote::count(files.len(), "image"));
     Ok(())
 }

@@ -44,6 +44,8 @@ pub(super) fn run(args: &RouteArgs) -> anyhow::Result<()> {
         bail!("{}: devices.backend must be \"sim\" for a simulated route", args.config.display());
     }
     config.sim.base.time_scale /= args.speedup;
+    // Before the simulator starts: a folder that cannot take the maps costs nothing.
+    crate::output::prepare_folder(&args.maps)?;
     let mut d = devices::open(&config)?;
     let truth = d.sim.as_ref().map(|s| s.truth.clone()).context("the simulator is not running")?;
     let (calib, params) = (&config.calibration.laser, &config.laser);
@@ -134,8 +136,7 @@ pub(super) fn run(args: &RouteArgs) -> anyhow::Result<()> {
         let (name, mm, deg) = (d.method.title(), d.position_mm, d.heading_deg);
         println!("drift at the end, {name}: {mm:.1} mm, {deg:.2}°");
     }
-    maps.write(&args.maps)?;
-    println!("maps: {}/maps.png (and .svg, *.ply)", args.maps.display());
+    let files = maps.write(&args.maps)?;
     let end = truth.get();
     println!(
         "true end pose Z {:.0} mm, Y {:.0} mm, θ {:.1}°",
@@ -143,6 +144,7 @@ pub(super) fn run(args: &RouteArgs) -> anyhow::Result<()> {
         end.y_mm,
         end.theta_rad.to_degrees()
     );
+    super::wrote::folder(&args.maps, &files, &super::wrote::count(files.len(), "file"));
     Ok(())
 }
 

@@ -49,6 +49,13 @@ pub(super) fn run(args: &RunArgs) -> anyhow::Result<()> {
         "--speedup must be a positive number"
     );
     config.sim.base.time_scale /= args.speedup;
+    // Before the shared memory is cleaned and the devices open: a bad path costs nothing.
+    if let Some(path) = &args.record {
+        crate::output::prepare_file(path)?;
+    }
+    if let Some(dir) = &args.maps {
+        crate::output::prepare_folder(dir)?;
+    }
     let shutdown = Arc::new(AtomicBool::new(false));
     for signal in [signal_hook::consts::SIGTERM, signal_hook::consts::SIGINT] {
         signal_hook::flag::register(signal, shutdown.clone())
@@ -64,12 +71,12 @@ pub(super) fn run(args: &RunArgs) -> anyhow::Result<()> {
     println!("{}", Printer::HEADER);
     let outcome = daemon::run_on(&config, devices, &options, &mut printer)?;
     printer.summary(&outcome);
-    if let Some(dir) = &args.maps {
-        write_maps(dir, &outcome.localizer, &printer.truth_track)?;
-        println!("maps: {}/map.png (and .svg, *.ply)", dir.display());
-    }
     if let Some(path) = &args.record {
-        println!("recording: {}", path.display());
+        super::wrote::file(path, &super::wrote::count(outcome.steps as usize, "step"));
+    }
+    if let Some(dir) = &args.maps {
+        let files = write_maps(dir, &outcome.localizer, &printer.truth_track)?;
+        super::wrote::folder(dir, &files, &super::wrote::count(files.len(), "file"));
     }
     Ok(())
 }
@@ -209,12 +216,12 @@ fn cut(s: &str, n: usize) -> String {
 }
 
 /// The fused map with the trajectory (and the truth, when known) as PNG and SVG; PLY clouds.
+/// Returns the files written into `dir` (made by [`crate::output::prepare_folder`]).
 fn write_maps(
     dir: &std::path::Path,
     localizer: &daemon::Localizer,
     truth: &[Pose2],
-) -> anyhow::Result<()> {
-    std::fs::create_dir_all(dir).with_context(|| dir.display().to_string())?;
+) -> anyhow::Result<Vec<PathBuf>> {
     let panel = Panel {
         title: "fusion (dsloc run)".into(),
         laser: localizer.laser_map(),
@@ -233,5 +240,5 @@ fn write_maps(
     let height = dsloc_hal::sim::rig::DEFAULT_LASER_HEIGHT_MM;
     localizer.laser_map().write_ply(&dir.join("laser.ply"), height)?;
     localizer.feature_map().write_ply(&dir.join("features.ply"))?;
-    Ok(())
+    Ok(["map.png", "map.svg", "laser.ply", "features.ply"].map(|n| dir.join(n)).to_vec())
 }

@@ -93,6 +93,8 @@ pub(super) fn run(args: &ScanmatchArgs) -> anyhow::Result<()> {
         None => TricpParams::default(),
     };
     params.trimmed = args.icp == IcpKind::Trimmed;
+    // Before the log is read and matched: an output that cannot be written costs nothing.
+    crate::output::prepare_files(output_paths(args).map(|(path, _)| path))?;
     let log = CarmenLog::open(&args.carmen)?;
     let source = match args.odometry {
         OdometryArg::Auto => OdometrySource::Auto,
@@ -179,7 +181,24 @@ pub(super) fn run(args: &ScanmatchArgs) -> anyhow::Result<()> {
         write_tum(path, &poses)?;
     }
     print_summary(args, &log, &odo, used.len(), &tally);
+    let pairs = used.len().saturating_sub(1);
+    for (path, what) in output_paths(args) {
+        let count = if what == "pair" { pairs } else { used.len() };
+        super::wrote::file(path, &super::wrote::count(count, what));
+    }
     Ok(())
+}
+
+/// The files the command writes, each with what a line of it is.
+fn output_paths(args: &ScanmatchArgs) -> impl Iterator<Item = (&std::path::Path, &'static str)> {
+    [
+        (Some(&args.out), "pose"),
+        (args.reference_out.as_ref(), "pose"),
+        (args.odometry_out.as_ref(), "pose"),
+        (args.pairs_out.as_ref(), "pair"),
+    ]
+    .into_iter()
+    .filter_map(|(path, what)| Some((path?.as_path(), what)))
 }
 
 fn print_summary(
@@ -213,7 +232,7 @@ fn print_summary(
     let errors: Vec<String> = tally.errors.iter().map(|(e, n)| format!("{n} × {e}")).collect();
     println!(
         "{} ICP: {} pairs, {} matched, {} failed and took the odometry's motion \
-         ({} not converged{}{}); {} degenerate; median {median:.0} µs a pair; wrote {}",
+         ({} not converged{}{}); {} degenerate; median {median:.0} µs a pair",
         match args.icp {
             IcpKind::Trimmed => "trimmed",
             IcpKind::Plain => "plain",
@@ -225,6 +244,5 @@ fn print_summary(
         if errors.is_empty() { "" } else { ", " },
         errors.join(", "),
         tally.degenerate,
-        args.out.display()
     );
 }

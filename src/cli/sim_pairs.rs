@@ -50,6 +50,8 @@ pub(super) fn run(args: &SimPairsArgs) -> anyhow::Result<()> {
         config.sim.laser.seed = seed;
     }
     config.laser.tricp.trimmed = args.icp == IcpKind::Trimmed;
+    // Before the simulator starts: a file that cannot be written costs nothing.
+    crate::output::prepare_file(&args.out)?;
     let mut d = devices::open(&config)?;
     let truth = d.sim.as_ref().map(|s| s.truth.clone()).context("the simulator is not running")?;
     let (calib, laser) = (&config.calibration.laser, &config.laser);
@@ -105,13 +107,13 @@ pub(super) fn run(args: &SimPairsArgs) -> anyhow::Result<()> {
     out.finish()?;
     let median = crate::stats::median(&times);
     println!(
-        "{} moves, {pairs} pairs written to {} ({failed} failed, {no_profile} frames without a \
-         profile); median {median:.0} µs a pair",
+        "{} moves, {pairs} pairs ({failed} failed, {no_profile} frames without a profile); \
+         median {median:.0} µs a pair",
         args.steps,
-        args.out.display()
     );
     let end = truth.get();
     let (z, y, th) = (end.z_mm, end.y_mm, end.theta_rad.to_degrees());
     println!("true end pose Z {z:.0} mm, Y {y:.0} mm, θ {th:.1}°");
+    super::wrote::file(&args.out, &super::wrote::count(pairs, "pair"));
     Ok(())
 }

@@ -7,7 +7,7 @@ use crate::laser::Profile;
 use crate::map::{write_picture, FeatureMap, LaserMap, MapError, MapParams, Panel, PictureStyle};
 use crate::vision::StereoView;
 use dsloc_hal::Pose2;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 /// One method's trajectory and maps.
 #[derive(Debug)]
@@ -156,18 +156,24 @@ impl RouteMaps {
         write_picture(path, &panels, Some(&truth), &PictureStyle::default())
     }
 
-    /// maps.png, maps.svg and each method's PLY files in `dir`.
-    pub fn write(&self, dir: &Path) -> Result<(), MapError> {
+    /// maps.png, maps.svg and each method's PLY files in `dir` (created when missing).
+    /// Returns the files written.
+    pub fn write(&self, dir: &Path) -> Result<Vec<PathBuf>, MapError> {
         std::fs::create_dir_all(dir).map_err(|e| MapError::Io { path: dir.into(), source: e })?;
+        let mut written = Vec::new();
         for name in ["maps.png", "maps.svg"] {
             self.picture(&dir.join(name))?;
+            written.push(dir.join(name));
         }
         for t in &self.tracks {
             let stem = t.method.title().replace(' ', "_").to_lowercase();
             let height = dsloc_hal::sim::rig::DEFAULT_LASER_HEIGHT_MM;
-            t.laser.write_ply(&dir.join(format!("{stem}_laser.ply")), height)?;
-            t.features.write_ply(&dir.join(format!("{stem}_features.ply")))?;
+            let (laser, features) =
+                (dir.join(format!("{stem}_laser.ply")), dir.join(format!("{stem}_features.ply")));
+            t.laser.write_ply(&laser, height)?;
+            t.features.write_ply(&features)?;
+            written.extend([laser, features]);
         }
-        Ok(())
+        Ok(written)
     }
 }

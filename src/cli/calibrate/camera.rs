@@ -1,7 +1,7 @@
 //! `dsloc calibrate camera`: one camera's intrinsics and distortion (the laser camera's, by
 //! default) from board views in its folder; the logic is in `crate::calibrate::camera`.
 
-use super::{parse_board, write_fragment, CharucoArgs};
+use super::{parse_board, prepare_fragment, write_fragment, CharucoArgs};
 use crate::calibrate::{
     calibrate_camera_dir, camera_fragment, CalibratedCamera, CameraCalibParams, CameraCalibReport,
     Target,
@@ -46,6 +46,7 @@ pub(in crate::cli) struct CameraArgs {
 }
 
 pub(in crate::cli) fn camera(args: &CameraArgs) -> anyhow::Result<()> {
+    prepare_fragment(args.out.as_deref())?;
     let (cols, rows) = parse_board(&args.board)?;
     let target = Target { cols, rows, square_mm: args.square, pattern: args.charuco.pattern()? };
     let mut params = CameraCalibParams::new(target);

@@ -1,7 +1,7 @@
 //! `dsloc calibrate extrinsics`: a camera's mount on the robot from images of a chessboard at a
 //! measured pose; the logic is in `crate::calibrate::extrinsics`.
 
-use super::{parse_board, write_fragment, CharucoArgs};
+use super::{parse_board, prepare_fragment, write_fragment, CharucoArgs};
 use crate::calibrate::{
     calibrate_extrinsics_dir, extrinsics_fragment, parse_board_pose, ExtrinsicsCamera,
     ExtrinsicsParams, ExtrinsicsReport,
@@ -52,6 +52,7 @@ pub(in crate::cli) struct ExtrinsicsArgs {
 }
 
 pub(in crate::cli) fn extrinsics(args: &ExtrinsicsArgs) -> anyhow::Result<()> {
+    prepare_fragment(args.out.as_deref())?;
     let (cols, rows) = parse_board(&args.board)?;
     let pose = parse_board_pose(&args.board_pose)?;
     let calibration = match &args.config {

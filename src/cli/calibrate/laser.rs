@@ -1,10 +1,11 @@
 //! `dsloc calibrate laser` and `dsloc calibrate sim-views --camera laser`.
 
-use super::{parse_board, write_fragment};
+use super::{parse_board, prepare_fragment, write_fragment};
 use crate::calibrate::{
     calibrate_laser_dir, calibration_exposure, default_laser_board_poses, laser_fragment,
     render_laser_board_views, write_laser_views, LaserCalibParams, LaserCalibReport,
 };
+use crate::cli::wrote::count;
 use crate::config::Config;
 use anyhow::Context;
 use dsloc_hal::sim::board::BoardSpec;
@@ -44,6 +45,7 @@ pub(in crate::cli) struct LaserArgs {
 }
 
 pub(super) fn laser(args: &LaserArgs) -> anyhow::Result<()> {
+    prepare_fragment(args.out.as_deref())?;
     let (cols, rows) = parse_board(&args.board)?;
     let (intrinsics, stripe) = match &args.config {
         Some(path) => {
@@ -81,6 +83,7 @@ fn print_report(r: &LaserCalibReport) {
 /// laser calibration (intrinsics, mount, plane) and simulated range finder would show them.
 pub(super) fn sim_views(out: &Path, config: &Path, board: &str, square: f64) -> anyhow::Result<()> {
     let config = Config::load(config)?;
+    crate::output::prepare_folder(out)?;
     let (cols, rows) = parse_board(board)?;
     let board = BoardSpec::chessboard(cols, rows, square);
     let params = calibration_exposure(&config.sim.laser);
@@ -88,6 +91,7 @@ pub(super) fn sim_views(out: &Path, config: &Path, board: &str, square: f64) -> 
     let views = render_laser_board_views(&config.calibration.laser, &board, &poses, &params)
         .map_err(anyhow::Error::msg)?;
     let written = write_laser_views(out, &views).with_context(|| format!("{}", out.display()))?;
-    println!("wrote {} images of {} views to {}", written.len(), views.len(), out.display());
+    let what = format!("{}, {}", count(views.len(), "view"), count(written.len(), "image"));
+    crate::cli::wrote::folder(out, &written, &what);
     Ok(())
 }

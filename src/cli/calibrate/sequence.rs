@@ -3,7 +3,7 @@
 //! sequence from the simulator); the logic is in `crate::calibrate::sequence`.
 
 use super::extrinsics::MountCamera;
-use super::{parse_board, write_fragment};
+use super::{parse_board, prepare_fragment, write_fragment};
 use crate::calibrate::{
     calibrate_sequence_dir, calibration_exposure, default_sequence_board, default_sequence_moves,
     parse_board_pose, render_sequence, sequence_fragment, write_sequence, ExtrinsicsCamera,
@@ -106,6 +106,7 @@ fn extrinsics_camera(camera: MountCamera) -> ExtrinsicsCamera {
 }
 
 pub(in crate::cli) fn extrinsics_sequence(args: &SequenceArgs) -> anyhow::Result<()> {
+    prepare_fragment(args.out.as_deref())?;
     let (cols, rows) = parse_board(&args.board)?;
     let calibration = match &args.config {
         Some(path) => Config::load(path)?.calibration,
@@ -197,6 +198,7 @@ fn print_report(r: &SequenceReport) {
 
 pub(in crate::cli) fn sim_sequence(args: &SimSequenceArgs) -> anyhow::Result<()> {
     let config = Config::load(&args.config)?;
+    crate::output::prepare_folder(&args.out)?;
     let camera = extrinsics_camera(args.camera);
     let (cols, rows) = parse_board(&args.board)?;
     let mut board = default_sequence_board(camera);
@@ -237,11 +239,8 @@ pub(in crate::cli) fn sim_sequence(args: &SimSequenceArgs) -> anyhow::Result<()>
     };
     let frames = render_sequence(&sim_camera, &params).map_err(anyhow::Error::msg)?;
     let written = write_sequence(&args.out, camera, &frames)?;
-    println!(
-        "wrote {} images and {} to {}",
-        frames.len(),
-        written.last().map_or_else(String::new, |p| p.display().to_string()),
-        args.out.display()
-    );
+    let images = crate::cli::wrote::count(frames.len(), "image");
+    let what = format!("{images} and {}", crate::calibrate::POSES_FILE);
+    crate::cli::wrote::folder(&args.out, &written, &what);
     Ok(())
 }

@@ -4,6 +4,7 @@
 //! shows its world's first board throughout, under a calibration session's lighting.
 
 use crate::calibrate::{board_view_cameras, capture_view, write_poses, POSES_FILE};
+use crate::cli::wrote::count;
 use crate::config::Config;
 use crate::devices::Devices;
 use anyhow::{bail, Context};
@@ -40,6 +41,7 @@ pub(super) fn capture_sequence(
     let mut pose = Pose2::new(0.0, 0.0, 0.0);
     let mut poses: Vec<(String, Pose2)> = Vec::new();
     let poses_path = dir.join(POSES_FILE);
+    let mut files = Vec::new();
     for view in 0..=moves.len() {
         if let Some(mv) = view.checked_sub(1).and_then(|k| moves.get(k)) {
             let odo = match wheel.execute(*mv, timeout) {
@@ -69,11 +71,15 @@ pub(super) fn capture_sequence(
             pose.theta_rad.to_degrees(),
             written.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(", ")
         );
+        files.extend(written);
         poses.push((name, pose));
         // Written after every view, so an interrupted session keeps its poses.
         write_poses(&poses_path, &poses).with_context(|| "writing the poses")?;
     }
-    println!("wrote {}", poses_path.display());
+    let (views, images) = (count(poses.len(), "view"), count(files.len(), "image"));
+    let what = format!("{views}, {images} and {POSES_FILE}");
+    files.push(poses_path);
+    crate::cli::wrote::folder(dir, &files, &what);
     Ok(())
 }
 
