@@ -23,7 +23,9 @@ fn sim_pairs(out: &Path, steps: usize, seed: u64, icp: &str) -> Vec<Value> {
         .unwrap();
     let stdout = String::from_utf8_lossy(&o.stdout);
     assert!(o.status.success(), "sim pairs: {}", String::from_utf8_lossy(&o.stderr));
-    assert!(stdout.contains(&format!("{steps} moves, {steps} pairs written")), "{stdout}");
+    assert!(stdout.contains(&format!("{steps} moves, {steps} pairs (")), "{stdout}");
+    let wrote = format!("dsloc: wrote {} ({steps} pair", out.display());
+    assert!(stdout.contains(&wrote), "{stdout}");
     let text = std::fs::read_to_string(out).unwrap();
     text.lines().map(|l| serde_json::from_str(l).unwrap()).collect()
 }
