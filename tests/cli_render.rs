@@ -56,10 +56,16 @@ fn a_bad_pose_or_world_is_a_clear_error() {
 
 #[test]
 fn a_simulated_route_runs_the_laser_path_after_every_move() {
-    let o = dsloc(&["sim", "route", "--moves", "T500,R30,T-300", "--speedup", "50"]);
+    // Its maps into a folder of the test's, not the checkout's out/.
+    let dir = tempfile::tempdir().unwrap();
+    let maps = dir.path().join("maps");
+    let maps = maps.to_str().unwrap();
+    let o =
+        dsloc(&["sim", "route", "--moves", "T500,R30,T-300", "--speedup", "50", "--maps", maps]);
     let out = String::from_utf8_lossy(&o.stdout);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert!(out.contains("3 of 3 steps estimated"), "{out}");
+    assert!(dir.path().join("maps/maps.png").is_file(), "{out}");
     let o = dsloc(&["sim", "route", "--moves", "T500,X3"]);
     assert_eq!(o.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&o.stderr).contains("\"X3\""));
