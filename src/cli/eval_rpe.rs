@@ -1,10 +1,16 @@
 //! `dsloc eval-rpe --reference REF --estimate EST`: the relative pose error of a trajectory
 //! over pairs one step-wise move apart (selection in [`crate::eval`]). REF is a TUM file or a
-//! CARMEN log (its scans' poses); poses are matched by nearest timestamp.
+//! CARMEN log (its scans' poses). Poses are associated by scan index when both files declare
+//! the scans of one log (a CARMEN log does, and `dsloc scanmatch` writes it into its TUM
+//! files), else by nearest timestamp; when neither can tell the poses apart, it fails and says
+//! why, rather than pair the wrong poses.
 
+use super::scanmatch::notes;
 use crate::dataset::CarmenLog;
-use crate::eval::{associate, read_tum, relative_pose_error, ErrorStats, PairSelection};
-use crate::eval::{RpeReport, StampedPose};
+use crate::eval::{associate, read_trajectory, relative_pose_error, ErrorStats, PairSelection};
+use crate::eval::{
+    AssociateBy, AssociatedBy, Association, AssociationError, RpeReport, Trajectory,
+};
 use anyhow::Context;
 use serde_json::json;
 use std::io::Read;
@@ -30,12 +36,26 @@ pub(super) struct EvalRpeArgs {
     /// Largest turn of any pair, degrees.
     #[arg(long, default_value_t = 40.0)]
     max_rotation_deg: f64,
-    /// Largest timestamp difference of matched poses, s.
+    /// Largest timestamp difference of poses associated by time, s.
     #[arg(long, default_value_t = 0.01)]
     max_time_diff_s: f64,
+    /// How poses are associated: by scan index when both files declare it, else by time
+    /// (auto); by scan index only (scan); by timestamp only (time).
+    #[arg(long, value_enum, default_value = "auto")]
+    associate: AssociateArg,
     /// Print one JSON object instead of the table.
     #[arg(long)]
     json: bool,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub(super) enum AssociateArg {
+    /// By scan index when both files declare it, else by timestamp.
+    Auto,
+    /// By scan index (both files must declare their scans).
+    Scan,
+    /// By nearest timestamp, within --max-time-diff-s.
+    Time,
 }
 
 pub(super) fn run(args: &EvalRpeArgs) -> anyhow::Result<()> {
@@ -50,27 +70,35 @@ pub(super) fn run(args: &EvalRpeArgs) -> anyhow::Result<()> {
         "each minimum must be at most its maximum"
     );
     let reference = read_reference(&args.reference)?;
-    let estimate = read_tum(&args.estimate)?;
-    let a = associate(&reference, &estimate, args.max_time_diff_s);
+    let estimate = read_trajectory(&args.estimate)?;
+    let by = match args.associate {
+        AssociateArg::Auto => AssociateBy::Auto,
+        AssociateArg::Scan => AssociateBy::ScanIndex,
+        AssociateArg::Time => AssociateBy::Timestamp,
+    };
+    let a = associate(&reference, &estimate, by, args.max_time_diff_s)
+        .map_err(|e| explain(e, &reference, &estimate, by))?;
     let r = relative_pose_error(&a.reference, &a.estimate, &sel);
     anyhow::ensure!(
         r.pairs > 0,
-        "{}: no pair of the {} poses matched to {} is within the travel limits",
+        "{}: no pair of poses within the travel limits: {} of {} poses matched to {} {}",
         args.estimate.display(),
         a.reference.len(),
-        args.reference.display()
+        estimate.poses.len(),
+        args.reference.display(),
+        how(&a, &reference, args.max_time_diff_s)
     );
+    let (matched, of_estimate, of_reference) =
+        (a.reference.len(), estimate.poses.len(), reference.poses.len());
     if args.json {
-        println!("{}", report_json(&r, a.reference.len(), estimate.len(), reference.len()));
+        println!("{}", report_json(&r, &a, of_estimate, of_reference));
         return Ok(());
     }
     println!(
-        "{}: {} of {} estimate poses matched to the {} reference poses within {} s",
+        "{}: {matched} of {of_estimate} estimate poses matched to the {of_reference} reference \
+         poses {}",
         args.estimate.display(),
-        a.reference.len(),
-        estimate.len(),
-        reference.len(),
-        args.max_time_diff_s
+        how(&a, &reference, args.max_time_diff_s)
     );
     println!(
         "{} pairs ({} of {}–{} m travel, {} of {}–{}° turn; neither beyond its maximum)",
@@ -95,10 +123,67 @@ fn row(name: &str, s: &ErrorStats) {
     );
 }
 
-fn report_json(r: &RpeReport, matched: usize, estimate: usize, reference: usize) -> String {
+/// How the poses were associated, for the report.
+fn how(a: &Association, reference: &Trajectory, tolerance_s: f64) -> String {
+    match (a.by, &reference.scans) {
+        (AssociatedBy::ScanIndex, Some(scans)) => format!(
+            "by scan index (both declare the scans of {}, {} scans)",
+            scans.log, scans.log_scans
+        ),
+        (AssociatedBy::ScanIndex, None) => "by scan index".into(),
+        (AssociatedBy::Timestamp, _) => match &a.not_by_scan {
+            Some(why) => format!("by timestamp, within {tolerance_s} s (not by scan index: {why})"),
+            None => format!("by timestamp, within {tolerance_s} s"),
+        },
+    }
+}
+
+/// The association's error, with what the user can do about it.
+fn explain(
+    e: AssociationError,
+    reference: &Trajectory,
+    estimate: &Trajectory,
+    by: AssociateBy,
+) -> anyhow::Error {
+    let ambiguous = matches!(
+        e,
+        AssociationError::AmbiguousReference { .. } | AssociationError::AmbiguousEstimate { .. }
+    );
+    let undeclared: Vec<String> = [reference, estimate]
+        .iter()
+        .filter(|t| t.scans.is_none())
+        .map(|t| t.path.display().to_string())
+        .collect();
+    let hint = match (ambiguous, by) {
+        (true, AssociateBy::Auto) => format!(
+            "; nor can they be associated by scan index: {} {} no scans (no `# dsloc-scans:` \
+             header; dsloc scanmatch writes one, a CARMEN log declares its own)",
+            undeclared.join(" and "),
+            if undeclared.len() == 1 { "declares" } else { "declare" }
+        ),
+        (true, _) => "; try --associate scan (both files must declare their scans)".into(),
+        (false, AssociateBy::ScanIndex)
+            if matches!(
+                e,
+                AssociationError::DifferentLogs { .. } | AssociationError::CountMismatch { .. }
+            ) =>
+        {
+            "; if their timestamps tell the poses apart, --associate time".into()
+        }
+        _ => String::new(),
+    };
+    anyhow::anyhow!("{e}{hint}")
+}
+
+fn report_json(r: &RpeReport, a: &Association, estimate: usize, reference: usize) -> String {
     let stats = |s: &ErrorStats| json!({"count": s.count, "mean": s.mean, "median": s.median, "rmse": s.rmse, "p90": s.p90});
+    let by = match a.by {
+        AssociatedBy::ScanIndex => "scan_index",
+        AssociatedBy::Timestamp => "timestamp",
+    };
     json!({
-        "matched": matched,
+        "matched": a.reference.len(),
+        "associated_by": by,
         "estimate_poses": estimate,
         "reference_poses": reference,
         "pairs": r.pairs,
@@ -111,7 +196,7 @@ fn report_json(r: &RpeReport, matched: usize, estimate: usize, reference: usize)
 }
 
 /// A TUM file, or a CARMEN log: gzip, or a first message line that starts with a name.
-fn read_reference(path: &Path) -> anyhow::Result<Vec<StampedPose>> {
+fn read_reference(path: &Path) -> anyhow::Result<Trajectory> {
     let mut head = [0u8; 4096];
     let n = std::fs::File::open(path)
         .and_then(|mut f| f.read(&mut head))
@@ -126,8 +211,9 @@ fn read_reference(path: &Path) -> anyhow::Result<Vec<StampedPose>> {
         head.starts_with(&[0x1f, 0x8b]) || first_field.is_some_and(|f| f.parse::<f64>().is_err());
     if carmen {
         let log = CarmenLog::open(path)?;
-        Ok(log.reference().into_iter().map(|(t, pose)| StampedPose { t, pose }).collect())
+        notes::warn_if_cut(&log);
+        Ok(notes::reference_trajectory(&log))
     } else {
-        Ok(read_tum(path)?)
+        Ok(read_trajectory(path)?)
     }
 }

@@ -6,11 +6,18 @@
 //!
 //! `--pairs-out FILE` writes one JSON object a line per matched pair, so that other ICP
 //! libraries can be run on the same pairs from the same guesses (format: src/cli/pairs.rs).
+//!
+//! The TUM files declare the scan of each pose (`# dsloc-scans:`, [`crate::eval::ScanIndex`]):
+//! `eval-rpe` associates by it, which works where the log's timestamps cannot tell the scans
+//! apart. Such timestamps (repeated, or going back) are warned about once; the scans stay in log
+//! order.
+
+pub(super) mod notes;
 
 use super::pairs::{match_pair, PairRecord, PairSource, PairsWriter};
 use crate::config::Config;
 use crate::dataset::{CarmenLog, OdometrySource};
-use crate::eval::{write_tum, StampedPose};
+use crate::eval::{write_trajectory, StampedPose};
 use crate::laser::tricp::TricpParams;
 use anyhow::Context;
 use dsloc_hal::Pose2;
@@ -94,12 +101,14 @@ pub(super) fn run(args: &ScanmatchArgs) -> anyhow::Result<()> {
     };
     params.trimmed = args.icp == IcpKind::Trimmed;
     let log = CarmenLog::open(&args.carmen)?;
+    notes::warn_if_cut(&log);
     let source = match args.odometry {
         OdometryArg::Auto => OdometrySource::Auto,
         OdometryArg::Scan => OdometrySource::Scan,
         OdometryArg::Odom => OdometrySource::Odom,
     };
-    let odo = log.scan_odometry(source);
+    let odo = log.scan_odometry(source)?;
+    notes::warn_if_unordered(&log, &log.scan_times(), &odo);
     let used: Vec<usize> = (0..log.scans.len()).step_by(args.every).collect();
     let profile = |k: usize| {
         let s = &log.scans[k];
@@ -167,16 +176,17 @@ pub(super) fn run(args: &ScanmatchArgs) -> anyhow::Result<()> {
     if let Some(out) = pairs_out {
         out.finish()?;
     }
-    write_tum(&args.out, &trajectory)?;
+    let index = notes::scan_index(&log, first, args.every, used.len());
+    write_trajectory(&args.out, &trajectory, Some(&index))?;
     if let Some(path) = &args.reference_out {
         let poses: Vec<_> = used.iter().map(|&k| stamp(k, log.scans[k].laser_pose)).collect();
-        write_tum(path, &poses)?;
+        write_trajectory(path, &poses, Some(&index))?;
     }
     if let Some(path) = &args.odometry_out {
         let base = odo.poses.get(first).copied().unwrap_or_default();
         let poses: Vec<_> =
             used.iter().map(|&k| stamp(k, start.compose(&base.between(&odo.poses[k])))).collect();
-        write_tum(path, &poses)?;
+        write_trajectory(path, &poses, Some(&index))?;
     }
     print_summary(args, &log, &odo, used.len(), &tally);
     Ok(())
@@ -196,12 +206,18 @@ fn print_summary(
             log.odometry.len() - odo.reanchors,
             odo.reanchors
         ),
+        _ if odo.readings == 0 => "the scans' odometry fields (the log has no ODOM lines)".into(),
+        _ if args.odometry == OdometryArg::Auto => format!(
+            "the scans' odometry fields (the log has {} ODOM reading, too few)",
+            odo.readings
+        ),
         _ => "the scans' odometry fields".to_string(),
     };
     println!(
-        "{}: {} scans, {used} used (every {}); initial guesses from {source}{}",
+        "{}: {} scans ({}), {used} used (every {}); initial guesses from {source}{}",
         log.path.display(),
         log.scans.len(),
+        notes::kinds(log),
         args.every,
         if same > 0 {
             format!("; {same} scans carry their pose as odometry (a corrected log)")

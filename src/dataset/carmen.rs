@@ -18,20 +18,29 @@
 //! dsloc's frame (docs/frames.md), Z = x and Y = y, in mm.
 //!
 //! FLASER beam angles: see [`LaserScan::beam_angle`]. Ranges at or beyond the maximum range
-//! (ROBOTLASER1's own, 80 m for FLASER) or ≤ 0 are no hit and are dropped.
+//! (ROBOTLASER1's own, 80 m for FLASER) or ≤ 0 are no hit and are dropped. A log may mix
+//! FLASER and ROBOTLASER1 lines: each scan keeps its own beams, range limit and mounting.
+//!
+//! Lines end in LF or CRLF. The scans stay in log order, whatever their timestamps
+//! ([`ScanTimes`]); a gzip stream cut short gives the lines before the cut ([`GzipCut`]).
 
 mod error;
 mod odometry;
 mod parse;
+mod read;
 #[cfg(test)]
 mod tests;
+#[cfg(test)]
+mod tests_real_logs;
+mod times;
 
-pub use error::CarmenError;
+pub use error::{CarmenError, OdometryError};
 pub use odometry::{OdometrySource, ScanOdometry};
+pub use read::GzipCut;
+pub use times::ScanTimes;
 
 use crate::laser::{Profile, ProfilePoint};
 use dsloc_hal::Pose2;
-use std::io::Read;
 use std::path::{Path, PathBuf};
 
 /// Which message a scan came from.
@@ -136,25 +145,18 @@ pub struct CarmenLog {
     pub odometry: Vec<OdomReading>,
     /// Message lines of other types that were skipped (comments and blank lines not counted).
     pub skipped: usize,
+    /// The gzip stream ended before its end: the lines before the cut are the log.
+    pub cut: Option<GzipCut>,
 }
 
 impl CarmenLog {
-    /// Read a plain or gzip-compressed log.
+    /// Read a plain or gzip-compressed log; a gzip stream cut short gives the complete lines
+    /// before the cut, and [`CarmenLog::cut`] says how much that was.
     pub fn open(path: &Path) -> Result<CarmenLog, CarmenError> {
-        let io = |source| CarmenError::Io { path: path.to_path_buf(), source };
-        let bytes = std::fs::read(path).map_err(io)?;
-        let text = if bytes.starts_with(&[0x1f, 0x8b]) {
-            let mut s = String::new();
-            flate2::read::MultiGzDecoder::new(bytes.as_slice())
-                .read_to_string(&mut s)
-                .map_err(io)?;
-            s
-        } else {
-            String::from_utf8(bytes).map_err(|e| {
-                io(std::io::Error::new(std::io::ErrorKind::InvalidData, e.utf8_error()))
-            })?
-        };
-        CarmenLog::parse(&text, path)
+        let (text, cut) = read::read_text(path)?;
+        let mut log = CarmenLog::parse(&text, path)?;
+        log.cut = cut;
+        Ok(log)
     }
 
     /// Parse the text of a log; `path` names it in errors.
@@ -164,6 +166,7 @@ impl CarmenLog {
             scans: Vec::new(),
             odometry: Vec::new(),
             skipped: 0,
+            cut: None,
         };
         let mut mount = Pose2::default();
         // The pose of the last scan, until the first ODOM line after it.

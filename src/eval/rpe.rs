@@ -14,7 +14,6 @@
 //! to an earlier place (a loop) is not a short pair. The error of a pair is
 //! `(ref_i⁻¹ ref_j)⁻¹ (est_i⁻¹ est_j)`: its translation in m and its rotation in degrees.
 
-use super::StampedPose;
 use dsloc_hal::geometry::wrap_angle;
 use dsloc_hal::Pose2;
 
@@ -67,49 +66,6 @@ pub struct RpeReport {
     pub translation_m: ErrorStats,
     /// Rotation error, degrees.
     pub rotation_deg: ErrorStats,
-}
-
-/// Reference and estimate poses matched by timestamp, in the estimate's order.
-#[derive(Debug, Clone, PartialEq, Default)]
-pub struct Association {
-    pub reference: Vec<Pose2>,
-    pub estimate: Vec<Pose2>,
-    /// The estimate's timestamps of the matched poses.
-    pub times: Vec<f64>,
-    /// Estimate poses with no reference pose within the tolerance (or whose nearest was taken).
-    pub unmatched: usize,
-}
-
-/// Match every estimate pose to the reference pose nearest in time, within `tolerance_s`;
-/// each reference pose is used once (first come, in the estimate's order).
-pub fn associate(
-    reference: &[StampedPose],
-    estimate: &[StampedPose],
-    tolerance_s: f64,
-) -> Association {
-    let mut order: Vec<usize> = (0..reference.len()).collect();
-    order.sort_by(|&a, &b| reference[a].t.total_cmp(&reference[b].t));
-    let times: Vec<f64> = order.iter().map(|&k| reference[k].t).collect();
-    let mut used = vec![false; reference.len()];
-    let mut out = Association::default();
-    for e in estimate {
-        let at = times.partition_point(|&t| t < e.t);
-        let nearest = [at.checked_sub(1), Some(at)]
-            .into_iter()
-            .flatten()
-            .filter_map(|k| Some((k, (times.get(k)? - e.t).abs())))
-            .min_by(|a, b| a.1.total_cmp(&b.1));
-        match nearest {
-            Some((k, dt)) if dt <= tolerance_s && !used[order[k]] => {
-                used[order[k]] = true;
-                out.reference.push(reference[order[k]].pose);
-                out.estimate.push(e.pose);
-                out.times.push(e.t);
-            }
-            _ => out.unmatched += 1,
-        }
-    }
-    out
 }
 
 /// The pairs (i, j), i < j, selected on `reference` (see the module docs).

@@ -75,18 +75,6 @@ fn rpe_error_is_expressed_in_the_reference_step() {
 }
 
 #[test]
-fn association_nearest_within_tolerance_once() {
-    let stamp = |t: f64, x: f64| StampedPose { t, pose: Pose2::new(x, 0.0, 0.0) };
-    let reference: Vec<_> = [3.0, 0.0, 1.0, 2.0].iter().map(|&t| stamp(t, t * 10.0)).collect();
-    let estimate = vec![stamp(0.005, 1.0), stamp(1.5, 2.0), stamp(2.001, 3.0), stamp(2.002, 4.0)];
-    let a = associate(&reference, &estimate, 0.01);
-    assert_eq!(a.unmatched, 2);
-    assert_eq!(a.times, vec![0.005, 2.001]);
-    assert_eq!(a.reference, vec![Pose2::new(0.0, 0.0, 0.0), Pose2::new(20.0, 0.0, 0.0)]);
-    assert_eq!(a.estimate, vec![Pose2::new(1.0, 0.0, 0.0), Pose2::new(3.0, 0.0, 0.0)]);
-}
-
-#[test]
 fn tum_round_trip_and_yaw() {
     let poses: Vec<StampedPose> =
         [(0.5, 1.0, -2.0, 0.3), (1.25, 0.0, 0.0, 3.1), (2.0, 0.0, 0.0, -3.1)]

@@ -3,9 +3,11 @@
 //! The ODOM lines are chained: each reading adds the motion since the line before it, so a
 //! re-anchoring line (see [`OdomReading::reanchor`]) moves nothing and the raw odometry of a
 //! corrected log is recovered. A scan takes the chain at the last reading logged before it,
-//! interpolated towards the next reading when the scan's timestamp lies between the two.
+//! interpolated towards the next reading when the scan's timestamp lies between the two. When
+//! scans share timestamps (printed too coarsely: see [`super::ScanTimes`]) the timestamps
+//! cannot place a scan between readings, and every scan takes the last reading before it.
 
-use super::{CarmenLog, OdomReading};
+use super::{CarmenLog, OdomReading, OdometryError};
 use dsloc_hal::geometry::wrap_angle;
 use dsloc_hal::Pose2;
 
@@ -30,30 +32,46 @@ pub struct ScanOdometry {
     pub source: OdometrySource,
     /// Re-anchoring ODOM lines that the chain stepped over.
     pub reanchors: usize,
+    /// ODOM lines that are readings (not re-anchorings), used or not.
+    pub readings: usize,
+    /// Whether a scan between two readings was placed by its timestamp (`false` when scans
+    /// share timestamps, or the odometry is the scans' own).
+    pub by_time: bool,
 }
 
 impl CarmenLog {
-    /// The laser's odometry at each scan, from `source`.
-    pub fn scan_odometry(&self, source: OdometrySource) -> ScanOdometry {
+    /// The laser's odometry at each scan, from `source`. `Odom` with fewer than two readings is
+    /// an error; `Auto` then takes the scans' fields.
+    pub fn scan_odometry(&self, source: OdometrySource) -> Result<ScanOdometry, OdometryError> {
         let readings = self.odometry.iter().filter(|r| !r.reanchor).count();
         let use_odom = match source {
-            OdometrySource::Auto | OdometrySource::Odom => readings >= 2,
+            OdometrySource::Auto => readings >= 2,
+            OdometrySource::Odom if readings < 2 => {
+                let path = self.path.clone();
+                return Err(OdometryError::TooFewOdomReadings { path, readings });
+            }
+            OdometrySource::Odom => true,
             OdometrySource::Scan => false,
         };
         let reanchors = self.odometry.len() - readings;
         if !use_odom {
             let poses = self.scans.iter().map(|s| s.odom_pose.compose(&s.mount)).collect();
-            return ScanOdometry { poses, source: OdometrySource::Scan, reanchors: 0 };
+            let source = OdometrySource::Scan;
+            return Ok(ScanOdometry { poses, source, reanchors: 0, readings, by_time: false });
         }
+        let by_time = self.scan_times().all_distinct(self.scans.len());
         let chain = chain(&self.odometry);
         let poses = self
             .scans
             .iter()
-            .map(|s| at_scan(&self.odometry, &chain, s.odom_readings_before, s.timestamp))
+            .map(|s| {
+                let t = by_time.then_some(s.timestamp);
+                at_scan(&self.odometry, &chain, s.odom_readings_before, t)
+            })
             .zip(&self.scans)
             .map(|(p, s)| p.unwrap_or(s.odom_pose).compose(&s.mount))
             .collect();
-        ScanOdometry { poses, source: OdometrySource::Odom, reanchors }
+        Ok(ScanOdometry { poses, source: OdometrySource::Odom, reanchors, readings, by_time })
     }
 }
 
@@ -72,9 +90,14 @@ fn chain(readings: &[OdomReading]) -> Vec<Pose2> {
     out
 }
 
-/// The chain at a scan preceded by `before` ODOM lines and stamped `t`; `None` without
-/// readings.
-fn at_scan(readings: &[OdomReading], chain: &[Pose2], before: usize, t: f64) -> Option<Pose2> {
+/// The chain at a scan preceded by `before` ODOM lines and stamped `t` (`None`: not placed by
+/// time); `None` without readings.
+fn at_scan(
+    readings: &[OdomReading],
+    chain: &[Pose2],
+    before: usize,
+    t: Option<f64>,
+) -> Option<Pose2> {
     let real = |k: &usize| readings.get(*k).is_some_and(|r| !r.reanchor);
     let prev = (0..before.min(readings.len())).rev().find(real);
     let next = (before..readings.len()).find(real);
@@ -82,10 +105,11 @@ fn at_scan(readings: &[OdomReading], chain: &[Pose2], before: usize, t: f64) -> 
     match (prev, next) {
         (Some(a), Some(b)) => {
             let (ta, tb) = (readings[a].timestamp, readings[b].timestamp);
-            if tb > ta && (ta..=tb).contains(&t) {
-                Some(interpolate(pose(a)?, pose(b)?, (t - ta) / (tb - ta)))
-            } else {
-                pose(a)
+            match t {
+                Some(t) if tb > ta && (ta..=tb).contains(&t) => {
+                    Some(interpolate(pose(a)?, pose(b)?, (t - ta) / (tb - ta)))
+                }
+                _ => pose(a),
             }
         }
         (Some(k), None) | (None, Some(k)) => pose(k),

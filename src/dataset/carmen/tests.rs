@@ -2,7 +2,7 @@ use super::*;
 use std::f64::consts::FRAC_PI_2;
 use std::io::Write;
 
-fn flaser(ranges: &[f64], pose: [f64; 3], odom: [f64; 3], t: f64) -> String {
+pub(super) fn flaser(ranges: &[f64], pose: [f64; 3], odom: [f64; 3], t: f64) -> String {
     let r: Vec<String> = ranges.iter().map(|r| r.to_string()).collect();
     format!(
         "FLASER {} {} {} {} {} {} {} {} {t} host {t}",
@@ -17,7 +17,7 @@ fn flaser(ranges: &[f64], pose: [f64; 3], odom: [f64; 3], t: f64) -> String {
     )
 }
 
-fn odom(p: [f64; 3], t: f64) -> String {
+pub(super) fn odom(p: [f64; 3], t: f64) -> String {
     format!("ODOM {} {} {} 0 0 0 {t} host {t}", p[0], p[1], p[2])
 }
 
@@ -164,7 +164,7 @@ fn odom_chain_steps_over_reanchors() {
     lines.push(odom(b, 0.4));
     let log = parse(&lines.join("\n")).unwrap();
     assert_eq!(log.scans_with_pose_as_odometry(), 2);
-    let odo = log.scan_odometry(OdometrySource::Auto);
+    let odo = log.scan_odometry(OdometrySource::Auto).unwrap();
     assert_eq!((odo.source, odo.reanchors), (OdometrySource::Odom, 1));
     // Scan 0 at the 2nd reading: (100, 0); scan 1 at 0.35 s, half-way between the readings
     // at 0.3 s and 0.4 s: 100 + 150 mm ahead.
@@ -172,7 +172,7 @@ fn odom_chain_steps_over_reanchors() {
     assert!(close(p[0].z_mm, 100.0, 1e-6) && close(p[0].y_mm, 0.0, 1e-6), "{:?}", p[0]);
     assert!(close(p[1].z_mm, 250.0, 1e-6) && close(p[1].y_mm, 0.0, 1e-6), "{:?}", p[1]);
     assert!(close(p[1].theta_rad, 0.0, 1e-12));
-    let scan = log.scan_odometry(OdometrySource::Scan);
+    let scan = log.scan_odometry(OdometrySource::Scan).unwrap();
     assert_eq!(scan.source, OdometrySource::Scan);
     assert_eq!(scan.poses[1], Pose2::new(5000.0, 5100.0, 1.1));
 }
