@@ -1,135 +1,19 @@
-//! `dsloc scanmatch` and `dsloc eval-rpe` on synthetic CARMEN logs: a room with boxes, a
-//! step-wise loop (0.4–0.6 m moves, 25–35° turns), 180-beam scans with 1 cm range noise, exact
-//! poses in the FLASER pose fields and drifting, noisy odometry in the ODOM lines and the
-//! FLASER odometry fields. TrICP from the odometry's guesses must beat the odometry itself;
-//! bad logs must fail with the file and the line.
+//! `dsloc scanmatch` and `dsloc eval-rpe` on synthetic CARMEN logs (tests/support/carmen.rs: a
+//! room with boxes, a step-wise loop, 180-beam scans with 1 cm range noise, exact poses in the
+//! FLASER pose fields and drifting, noisy odometry in the ODOM lines and the FLASER odometry
+//! fields). TrICP from the odometry's guesses must beat the odometry itself; bad logs must fail
+//! with the file and the line. The inputs of real logs (coarse timestamps, CRLF, a cut gzip,
+//! ...) are in tests/carmen_real_logs.rs.
 //!
 //! `cargo test --test carmen_scanmatch -- --nocapture` prints the per-seed figures.
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // tests fail by panicking
 
-use rand::{Rng, SeedableRng};
-use rand_distr::{Distribution, Normal};
-use rand_pcg::Pcg64;
-use std::f64::consts::PI;
-use std::fmt::Write as _;
-use std::io::Write as _;
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+#[path = "support/carmen.rs"]
+mod carmen_support;
 
-/// A wall from one `[x, y]` (m) to another.
-type Wall = [[f64; 2]; 2];
-
-fn dsloc(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_dsloc")).args(args).output().unwrap()
-}
-
-fn text(b: &[u8]) -> String {
-    String::from_utf8_lossy(b).into_owned()
-}
-
-/// An 8 × 6 m room and four boxes, two inside the loop and two by the walls.
-fn world() -> Vec<Wall> {
-    let mut walls = Vec::new();
-    let mut polygon = |v: &[[f64; 2]]| {
-        for k in 0..v.len() {
-            walls.push([v[k], v[(k + 1) % v.len()]]);
-        }
-    };
-    polygon(&[[0.0, 0.0], [8.0, 0.0], [8.0, 6.0], [0.0, 6.0]]);
-    let rect = |x: f64, y: f64, w: f64, h: f64| [[x, y], [x + w, y], [x + w, y + h], [x, y + h]];
-    polygon(&rect(3.4, 2.6, 0.6, 0.6));
-    polygon(&rect(5.0, 3.7, 0.4, 0.3));
-    polygon(&rect(0.4, 4.9, 0.6, 0.6));
-    polygon(&rect(7.0, 0.5, 0.5, 0.7));
-    walls
-}
-
-/// Distance along the ray from `o` in direction `a` to the nearest wall.
-fn cast(walls: &[Wall], o: [f64; 2], a: f64) -> f64 {
-    let d = [a.cos(), a.sin()];
-    walls
-        .iter()
-        .filter_map(|w| {
-            let e = [w[1][0] - w[0][0], w[1][1] - w[0][1]];
-            let ao = [w[0][0] - o[0], w[0][1] - o[1]];
-            let den = d[0] * e[1] - d[1] * e[0];
-            if den.abs() < 1e-12 {
-                return None;
-            }
-            let t = (ao[0] * e[1] - ao[1] * e[0]) / den;
-            let u = (ao[0] * d[1] - ao[1] * d[0]) / den;
-            (t > 1e-9 && (0.0..=1.0).contains(&u)).then_some(t)
-        })
-        .fold(f64::INFINITY, f64::min)
-}
-
-/// `a ⊕ b` for planar poses `[x, y, θ]`.
-fn compose(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    let (s, c) = a[2].sin_cos();
-    [a[0] + c * b[0] - s * b[1], a[1] + s * b[0] + c * b[1], a[2] + b[2]]
-}
-
-/// The moves of a loop around the inner boxes: legs of 4 m and 3 m, each a series of
-/// translations, and 90° corners of three turns each; steps jittered by the seed.
-fn moves(rng: &mut Pcg64) -> Vec<[f64; 3]> {
-    let mut out = Vec::new();
-    for leg in [4.0, 3.0, 4.0, 3.0] {
-        let mut left: f64 = leg;
-        while left > 0.05 {
-            let step = rng.random_range(0.4..0.6f64).min(left);
-            out.push([step, 0.0, 0.0]);
-            left -= step;
-        }
-        let mut turn = PI / 2.0;
-        while turn > 1e-6 {
-            let step = rng.random_range(25f64.to_radians()..35f64.to_radians()).min(turn);
-            out.push([0.0, 0.0, step]);
-            turn -= step;
-        }
-    }
-    out
-}
-
-/// A CARMEN log of the loop: the text, and how many scans it has.
-fn synthetic_log(seed: u64) -> (String, usize) {
-    let mut rng = Pcg64::seed_from_u64(seed);
-    let walls = world();
-    let range_noise = Normal::new(0.0, 0.01).unwrap();
-    let unit = Normal::new(0.0, 1.0).unwrap();
-    let mut truth = [2.0, 1.5, 0.0];
-    // Odometry drifts (3 % long, 2 % of each turn, a slight curve) and is noisy.
-    let mut odom = truth;
-    let mut log = String::from("# synthetic CARMEN log\nPARAM robot_frontlaser_offset 0.0 h 0\n");
-    let moves = moves(&mut rng);
-    for (k, m) in std::iter::once([0.0; 3]).chain(moves.iter().copied()).enumerate() {
-        truth = compose(truth, m);
-        let dist = m[0].hypot(m[1]);
-        let noisy = [
-            m[0] * 1.03 + 0.01 * unit.sample(&mut rng),
-            m[1] + 0.02 * dist + 0.01 * unit.sample(&mut rng),
-            m[2] * 1.02 + (0.5 + 1.5 * dist) * PI / 180.0 * unit.sample(&mut rng),
-        ];
-        odom = compose(odom, if k == 0 { [0.0; 3] } else { noisy });
-        let t = k as f64 + 0.5;
-        let mut ranges = String::new();
-        for i in 0..180 {
-            let a = truth[2] + (i as f64 - 90.0).to_radians();
-            let r = cast(&walls, [truth[0], truth[1]], a) + range_noise.sample(&mut rng);
-            write!(ranges, " {r:.3}").unwrap();
-        }
-        let [ox, oy, oth] = odom;
-        let [x, y, th] = truth;
-        writeln!(log, "ODOM {ox:.6} {oy:.6} {oth:.6} 0 0 0 {t} h {t}").unwrap();
-        writeln!(log, "NEFF 15").unwrap();
-        writeln!(
-            log,
-            "FLASER 180{ranges} {x:.6} {y:.6} {th:.6} {ox:.6} {oy:.6} {oth:.6} {t} h {t}"
-        )
-        .unwrap();
-    }
-    (log, moves.len() + 1)
-}
+use carmen_support::{dsloc, synthetic_log, text, write_log};
+use std::path::Path;
 
 /// `eval-rpe --json`: (translation median m, rotation median degrees, pairs).
 fn rpe(reference: &Path, estimate: &Path) -> (f64, f64, u64) {
@@ -140,18 +24,6 @@ fn rpe(reference: &Path, estimate: &Path) -> (f64, f64, u64) {
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     let f = |k: &str| v[k]["median"].as_f64().unwrap();
     (f("translation_m"), f("rotation_deg"), v["pairs"].as_u64().unwrap())
-}
-
-fn write_log(dir: &Path, name: &str, log: &str, gzip: bool) -> PathBuf {
-    let path = dir.join(name);
-    if gzip {
-        let mut enc = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::fast());
-        enc.write_all(log.as_bytes()).unwrap();
-        std::fs::write(&path, enc.finish().unwrap()).unwrap();
-    } else {
-        std::fs::write(&path, log).unwrap();
-    }
-    path
 }
 
 fn median(mut v: Vec<f64>) -> f64 {
