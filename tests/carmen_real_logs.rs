@@ -9,7 +9,7 @@
 mod carmen_support;
 
 use carmen_support::{dsloc, printf_g, shift_timestamps_g, synthetic_log, synthetic_log_with};
-use carmen_support::{text, write_log, LogOptions};
+use carmen_support::{flaser_stamps, pose_lines, restamp, text, write_log, LogOptions};
 use serde_json::Value;
 use std::path::{Path, PathBuf};
 
@@ -74,26 +74,8 @@ fn assert_same_rpe(a: &Value, b: &Value) {
     }
 }
 
-/// The pose lines of a TUM file (its comments left out).
-fn pose_lines(path: &Path) -> Vec<String> {
-    let text = std::fs::read_to_string(path).unwrap();
-    text.lines().filter(|l| !l.starts_with('#')).map(str::to_string).collect()
-}
-
-/// Distinct timestamps of the log's FLASER lines.
-fn flaser_stamps(log: &str) -> usize {
-    let mut stamps: Vec<&str> = log
-        .lines()
-        .filter(|l| l.starts_with("FLASER"))
-        .map(|l| l.split(' ').nth_back(2).unwrap())
-        .collect();
-    stamps.sort_unstable();
-    stamps.dedup();
-    stamps.len()
-}
-
 #[test]
-fn printf_g_is_cs() {
+fn printf_g_prints_as_c_does() {
     assert_eq!(printf_g(1_134_864_980.5), "1.13486e+09");
     assert_eq!(printf_g(1_134_865_020.5), "1.13487e+09");
     assert_eq!(
@@ -150,25 +132,6 @@ fn g_printed_epoch_timestamps_give_the_same_rpe() {
     assert!(e.contains("ambiguous") && e.contains("stripped.tum declares no scans"), "{e}");
     // The estimate of the original log is not that of the copy: by time nothing matches.
     assert!(eval_rpe(&coarse, &a.estimate, &[]).unwrap_err().contains("not by scan index"));
-}
-
-/// The log with the timestamps of the `k`-th FLASER line set to `t`.
-fn restamp(log: &str, k: usize, t: f64) -> String {
-    let mut scan = 0;
-    let mut out = String::new();
-    for line in log.lines() {
-        let mut fields: Vec<String> = line.split(' ').map(str::to_string).collect();
-        if fields[0] == "FLASER" {
-            if scan == k {
-                let n = fields.len();
-                fields[n - 3] = t.to_string();
-                fields[n - 1] = t.to_string();
-            }
-            scan += 1;
-        }
-        out.push_str(&(fields.join(" ") + "\n"));
-    }
-    out
 }
 
 #[test]

@@ -2,8 +2,9 @@
 //! step-wise loop (0.4–0.6 m moves, 25–35° turns), 180-beam FLASER scans with 1 cm range noise
 //! (or, with [`LogOptions::robotlaser1_every`], some 361-beam ROBOTLASER1 scans from a laser
 //! mounted ahead of the robot), exact poses in the scans' pose fields and drifting, noisy
-//! odometry in the ODOM lines and the FLASER odometry fields; and the `dsloc` binary. Include
-//! with `#[path = "support/carmen.rs"] mod carmen_support;`.
+//! odometry in the ODOM lines and the FLASER odometry fields; edits of such logs (timestamps
+//! printed `%g`, restamped scans); the `dsloc` binary. Include with
+//! `#[path = "support/carmen.rs"] mod carmen_support;`.
 #![allow(dead_code)] // each test file uses its own part
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
@@ -221,6 +222,43 @@ pub fn shift_timestamps_g(log: &str, shift_s: f64) -> String {
         }
         out.push_str(&fields.join(" "));
         out.push('\n');
+    }
+    out
+}
+
+/// The pose lines of a TUM file (its comments left out).
+pub fn pose_lines(path: &Path) -> Vec<String> {
+    let text = std::fs::read_to_string(path).unwrap();
+    text.lines().filter(|l| !l.starts_with('#')).map(str::to_string).collect()
+}
+
+/// Distinct timestamps of the log's FLASER lines.
+pub fn flaser_stamps(log: &str) -> usize {
+    let mut stamps: Vec<&str> = log
+        .lines()
+        .filter(|l| l.starts_with("FLASER"))
+        .map(|l| l.split(' ').nth_back(2).unwrap())
+        .collect();
+    stamps.sort_unstable();
+    stamps.dedup();
+    stamps.len()
+}
+
+/// The log with the timestamps of the `k`-th FLASER line set to `t`.
+pub fn restamp(log: &str, k: usize, t: f64) -> String {
+    let mut scan = 0;
+    let mut out = String::new();
+    for line in log.lines() {
+        let mut fields: Vec<String> = line.split(' ').map(str::to_string).collect();
+        if fields[0] == "FLASER" {
+            if scan == k {
+                let n = fields.len();
+                fields[n - 3] = t.to_string();
+                fields[n - 1] = t.to_string();
+            }
+            scan += 1;
+        }
+        out.push_str(&(fields.join(" ") + "\n"));
     }
     out
 }

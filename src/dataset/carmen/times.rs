@@ -4,8 +4,9 @@
 //! (≈ 1.13e9) that is a step of 10⁴ s, and hundreds of consecutive scans share one timestamp.
 //! Others have scans stamped earlier than the scan before them (a clock set back, logs joined).
 //! dsloc keeps the scans in log order either way (the order the logger wrote them, which is
-//! also how the ODOM lines are tied to them) and says so; what depends on time (interpolating
-//! the odometry, associating trajectories) then does without it.
+//! also how the ODOM lines are tied to them) and says so. When scans share timestamps the
+//! odometry is not interpolated in time; trajectories are associated by scan index
+//! ([`crate::eval::ScanIndex`], with [`CarmenLog::fingerprint`] telling the log).
 
 use super::{CarmenLog, ScanKind};
 
