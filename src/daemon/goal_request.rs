@@ -30,7 +30,7 @@ pub enum GoalRefused {
     #[error("x, y or yaw is not a finite number")]
     NotFinite,
     /// Farther from the robot's pose than `daemon.max_goal_distance_m`.
-    #[error("{} m away, beyond daemon.max_goal_distance_m = {limit_m} m", Metres(*.distance_m))]
+    #[error("{} m away (daemon.max_goal_distance_m {} m)", Metres(*.distance_m), Metres(*.limit_m))]
     TooFar {
         /// From the robot's current pose to the goal, m.
         distance_m: f64,
@@ -121,9 +121,9 @@ mod tests {
     fn a_goal_1e308_m_away_is_refused_and_said_short() {
         let e = check_goal_request(&go_to(1e308, 1e308), &Pose2::default(), 50.0).unwrap_err();
         assert!(matches!(e, GoalRefused::TooFar { distance_m, .. } if distance_m > 1e308));
-        assert_eq!(e.to_string(), "1.41e308 m away, beyond daemon.max_goal_distance_m = 50 m");
+        assert_eq!(e.to_string(), "1.41e308 m away (daemon.max_goal_distance_m 50.0 m)");
         let e = check_goal_request(&go_to(3e9, 0.0), &Pose2::default(), 50.0).unwrap_err();
-        assert_eq!(e.to_string(), "3.00e9 m away, beyond daemon.max_goal_distance_m = 50 m");
+        assert_eq!(e.to_string(), "3.00e9 m away (daemon.max_goal_distance_m 50.0 m)");
     }
 
     #[test]

@@ -148,8 +148,8 @@ impl DaemonParams {
         );
         p.check(
             "max_goal_distance_m",
-            pos(self.max_goal_distance_m) && self.max_goal_distance_m <= 10_000.0,
-            "must be > 0 and at most 10000 m",
+            (1.0..=10_000.0).contains(&self.max_goal_distance_m),
+            "must be between 1 and 10000 m",
         );
         p.into_vec()
     }

@@ -105,3 +105,11 @@ fn tum_errors_name_the_line() {
     let e = read_tum(Path::new("/nonexistent/t.tum")).unwrap_err().to_string();
     assert!(e.starts_with("/nonexistent/t.tum: "), "{e}");
 }
+
+/// Found by tests/parse_tum.rs: a finite x in metres that is infinite in millimetres.
+#[test]
+fn a_position_beyond_f64_in_mm_is_refused_at_its_line() {
+    let text = "# t x y z qx qy qz qw\n1.0 0 0 0 0 0 0 1\n2.0 5.2e305 0 0 0 0 0 1\n";
+    let e = parse_tum(text, Path::new("t.tum")).unwrap_err();
+    assert!(e.to_string().starts_with("t.tum:3: x 5.2e305 m or y 0e0 m is out of range"), "{e}");
+}

@@ -97,7 +97,11 @@ pub fn parse_trajectory(text: &str, path: &Path) -> Result<Trajectory, TumError>
         }
         let [qx, qy, qz, qw] = [qx / norm, qy / norm, qz / norm, qw / norm];
         let yaw = (2.0 * (qw * qz + qx * qy)).atan2(1.0 - 2.0 * (qy * qy + qz * qz));
-        out.poses.push(StampedPose { t, pose: Pose2::new(x * 1000.0, y * 1000.0, yaw) });
+        let pose = Pose2::new(x * 1000.0, y * 1000.0, yaw);
+        if !(pose.z_mm.is_finite() && pose.y_mm.is_finite()) {
+            return Err(bad(format!("x {x:e} m or y {y:e} m is out of range")));
+        }
+        out.poses.push(StampedPose { t, pose });
         out.lines.push(i + 1);
     }
     Ok(out)

@@ -3,10 +3,14 @@
 
 use super::{LaserScan, OdomReading, ScanKind};
 use dsloc_hal::Pose2;
+use std::f64::consts::{PI, TAU};
 
 /// Fallback beam limit for FLASER, which carries no maximum range: SICK scanners report
 /// "no return" as about 81.9 m, so anything at or beyond 80 m is not a hit.
 pub(super) const FLASER_MAX_RANGE_M: f64 = 80.0;
+
+/// The largest `max_range` a ROBOTLASER1 line may give, m: far beyond any laser scanner's.
+const MAX_RANGE_BOUND_M: f64 = 10_000.0;
 
 /// The whitespace-separated fields of one line, read left to right.
 pub(super) struct Fields<'a> {
@@ -67,6 +71,20 @@ impl<'a> Fields<'a> {
         Ok(n)
     }
 
+    /// The next field as a number of magnitude at most `bound` (an angle, a range): beyond, it
+    /// is junk, and the beam angles or points made of it would not be finite.
+    pub fn bounded(&mut self, name: &str, bound: f64) -> Result<f64, String> {
+        let field = self.next + 2;
+        let v = self.number(name)?;
+        if v.abs() > bound {
+            return Err(format!(
+                "{}: field {field} (`{name}`): {v:e} is beyond ±{bound}",
+                self.kind
+            ));
+        }
+        Ok(v)
+    }
+
     /// `n` numbers named `name[i]`.
     pub fn numbers(&mut self, name: &str, n: usize) -> Result<Vec<f64>, String> {
         (0..n).map(|i| self.number(&format!("{name}[{i}]"))).collect()
@@ -77,7 +95,14 @@ impl<'a> Fields<'a> {
         let x = self.number(&format!("{prefix}x"))?;
         let y = self.number(&format!("{prefix}y"))?;
         let theta = self.number(&format!("{prefix}theta"))?;
-        Ok(Pose2::new(x * 1000.0, y * 1000.0, theta))
+        let pose = Pose2::new(x * 1000.0, y * 1000.0, theta);
+        if !(pose.z_mm.is_finite() && pose.y_mm.is_finite()) {
+            return Err(format!(
+                "{}: `{prefix}x` {x:e} m or `{prefix}y` {y:e} m is out of range",
+                self.kind
+            ));
+        }
+        Ok(pose)
     }
 
     /// Skip a field whatever it holds (the host name).
@@ -151,10 +176,10 @@ pub(super) fn robotlaser1(rest: &str, line: usize) -> Result<LaserScan, String> 
                   forward_safety side_safety turn_axis timestamp host logger_timestamp";
     let mut f = Fields::new("ROBOTLASER1", rest, layout);
     f.number("laser_type")?;
-    let start_angle_rad = f.number("start_angle")?;
-    f.number("fov")?;
-    let angular_resolution_rad = f.number("angular_res")?;
-    let max_range_m = f.number("max_range")?;
+    let start_angle_rad = f.bounded("start_angle", TAU)?;
+    f.bounded("fov", TAU)?;
+    let angular_resolution_rad = f.bounded("angular_res", PI)?;
+    let max_range_m = f.bounded("max_range", MAX_RANGE_BOUND_M)?;
     f.number("accuracy")?;
     f.number("remission_mode")?;
     let n = f.count("num_readings")?;
@@ -207,7 +232,7 @@ pub(super) fn frontlaser_offset(rest: &str) -> Result<Option<f64>, String> {
     }
     let v = it.next().unwrap_or("");
     match v.parse::<f64>() {
-        Ok(x) if x.is_finite() => Ok(Some(x)),
+        Ok(x) if x.abs() <= MAX_RANGE_BOUND_M => Ok(Some(x)),
         _ => Err(format!("PARAM robot_frontlaser_offset: expected metres, found {v:?}")),
     }
 }

@@ -184,3 +184,21 @@ fn interpolation_halfway() {
     let m = odometry::interpolate(a, b, 0.5);
     assert!(close(m.theta_rad, 1.5, 1e-12));
 }
+
+/// Found by tests/parse_carmen.rs: finite fields that would make poses, beam angles or the
+/// laser's mount infinite once turned into mm or multiplied out.
+#[test]
+fn fields_that_overflow_are_refused_naming_the_field() {
+    let e = parse(&flaser(&[1.0; 3], [5e305, 0.0, 0.0], [0.0; 3], 1.0)).unwrap_err();
+    assert!(e.to_string().contains("test.log:1: FLASER: `x` 5e305 m"), "{e}");
+    let rl1 = "ROBOTLASER1 0 -1.5708 3.1416 1.7e308 30.0 0.01 0 3 1 1 1 0 0 0 0 0 0 0 \
+               0.3 0.0 0.55 0.55 1.0 1.0 host 1.0";
+    let e = parse(rl1).unwrap_err();
+    assert!(e.to_string().contains("(`angular_res`): 1.7e308 is beyond"), "{e}");
+    let param = format!(
+        "PARAM robot_frontlaser_offset 1e306 nohost 0\n{}",
+        flaser(&[1.0; 3], [0.0; 3], [0.0; 3], 1.0)
+    );
+    let e = parse(&param).unwrap_err();
+    assert!(e.to_string().contains("test.log:1: PARAM robot_frontlaser_offset"), "{e}");
+}
