@@ -17,6 +17,7 @@ pub mod probe;
 pub mod problems;
 pub mod serial;
 pub mod sim;
+pub mod text;
 pub mod v4l2;
 pub mod wheel;
 

@@ -36,6 +36,21 @@ fn list(problems: &[Problem]) -> String {
     problems.iter().map(|p| format!("  {p}")).collect::<Vec<_>>().join("\n")
 }
 
+/// The text of a configuration file: a file that is not UTF-8 is not TOML, and is refused at
+/// the line of its first bad byte.
+pub(crate) fn read_text(path: &Path) -> Result<String, ConfigError> {
+    use dsloc_hal::text::{read_utf8, TextError};
+    read_utf8(path).map_err(|e| match e {
+        TextError::Io(source) => ConfigError::Read { path: path.to_path_buf(), source },
+        TextError::NotUtf8 { line, .. } => ConfigError::Parse {
+            path: path.to_path_buf(),
+            key: "(file)".into(),
+            line: Some(line),
+            message: e.to_string(),
+        },
+    })
+}
+
 /// 1-based line of a byte offset.
 pub(crate) fn line_of(text: &str, offset: usize) -> usize {
     text.as_bytes().iter().take(offset).filter(|&&b| b == b'\n').count() + 1

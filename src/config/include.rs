@@ -2,20 +2,21 @@
 //! merged over the file that names them, table by table: a fragment's key replaces the file's,
 //! its tables merge into the file's, later fragments win. Errors name the file a key came from.
 
-use super::error::{line_of, parse_toml, ConfigError};
+use super::error::{line_of, parse_toml, read_text, ConfigError};
 use std::path::{Path, PathBuf};
 
-/// The fragment files `table` includes, resolved against `path`'s folder; `None` when it
-/// includes none.
+/// The fragment files `table` (the text `text` of `path`) includes, resolved against `path`'s
+/// folder; `None` when it includes none.
 pub(super) fn includes(
     table: &toml::Table,
+    text: &str,
     path: &Path,
 ) -> Result<Option<Vec<PathBuf>>, ConfigError> {
     let Some(value) = table.get("include") else { return Ok(None) };
     let bad = |message: String| ConfigError::Parse {
         path: path.to_path_buf(),
         key: "include".into(),
-        line: None,
+        line: key_line(text, "include"),
         message,
     };
     let list = value.as_array().ok_or_else(|| bad("expected an array of file names".into()))?;
@@ -48,8 +49,7 @@ pub(super) fn read_fragments(files: &[PathBuf]) -> Result<Vec<Fragment>, ConfigE
     files
         .iter()
         .map(|path| {
-            let text = std::fs::read_to_string(path)
-                .map_err(|source| ConfigError::Read { path: path.clone(), source })?;
+            let text = read_text(path)?;
             let table: toml::Table = parse_toml(&text, path)?;
             if table.contains_key("include") {
                 return Err(ConfigError::Parse {
@@ -76,22 +76,51 @@ pub(super) fn merge(base: &mut toml::Table, over: &toml::Table) {
     }
 }
 
-/// The last fragment that sets `key` (dotted; its deepest table that exists counts).
+/// The last fragment that sets `key` (a key path, `a.b[0].c`) itself.
 pub(super) fn origin<'a>(fragments: &'a [Fragment], key: &str) -> Option<&'a Fragment> {
-    fragments.iter().rev().find(|f| depth(&f.table, key) == key.split('.').count())
+    fragments.iter().rev().find(|f| depth(&f.table, key) == steps(key).len())
 }
 
-/// How many leading segments of `key` `table` holds.
+/// How many leading steps of `key` `table` holds.
 fn depth(table: &toml::Table, key: &str) -> usize {
-    let mut t = table;
-    for (i, segment) in key.split('.').enumerate() {
-        match t.get(segment) {
-            Some(toml::Value::Table(inner)) => t = inner,
-            Some(_) => return i + 1,
+    let steps = steps(key);
+    let mut value: Option<&toml::Value> = None;
+    for (i, step) in steps.iter().enumerate() {
+        let next = match (value, step) {
+            (None, Step::Key(k)) => table.get(*k),
+            (Some(toml::Value::Table(t)), Step::Key(k)) => t.get(*k),
+            (Some(toml::Value::Array(a)), Step::Index(n)) => a.get(*n),
+            _ => None,
+        };
+        match next {
+            Some(v) => value = Some(v),
             None => return i,
         }
     }
-    key.split('.').count()
+    steps.len()
+}
+
+/// One step of a key path as serde_path_to_error writes it: `a.b[0].c`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Step<'k> {
+    Key(&'k str),
+    Index(usize),
+}
+
+fn steps(key: &str) -> Vec<Step<'_>> {
+    let mut out = Vec::new();
+    for part in key.split('.') {
+        let (name, mut rest) = part.split_once('[').map_or((part, ""), |(n, r)| (n, r));
+        out.push(Step::Key(name));
+        while let Some((index, after)) = rest.split_once(']') {
+            match index.parse() {
+                Ok(n) => out.push(Step::Index(n)),
+                Err(_) => return out,
+            }
+            rest = after.strip_prefix('[').unwrap_or(after);
+        }
+    }
+    out
 }
 
 /// A deserialization error of the merged configuration, named after the file that set the
@@ -103,40 +132,53 @@ pub(super) fn merged_error(
     key: String,
     message: String,
 ) -> ConfigError {
-    // An unknown key's path ends at its table; the message names the key itself.
-    let last = key.rsplit('.').next().unwrap_or(&key).to_string();
-    // A missing key is missing from the including file, which must be complete.
-    let from = if message.starts_with("missing field") { None } else { origin(fragments, &key) };
+    // A key missing from a table the including file has is its fault (it must be complete),
+    // not that of a fragment that overrides part of the table.
+    let own_table = || toml::from_str::<toml::Table>(text).ok();
+    let own = message.starts_with("missing field")
+        && own_table().is_some_and(|t| depth(&t, &key) == steps(&key).len());
+    let from = if own { None } else { origin(fragments, &key) };
     match from {
-        Some(f) => ConfigError::Parse {
-            path: f.path.clone(),
-            line: key_line(&f.text, &last),
-            key,
-            message,
-        },
+        Some(f) => {
+            ConfigError::Parse { path: f.path.clone(), line: key_line(&f.text, &key), key, message }
+        }
         None => ConfigError::Parse {
             path: path.to_path_buf(),
-            line: key_line(text, &last),
+            line: key_line(text, &key),
             key,
             message,
         },
     }
 }
 
-/// The line of the first `key = ...` (or `[... .key]` header) in `text`.
+/// The 1-based line in `text` where `key` (a key path, `a.b[0].c`) is set, or of the deepest
+/// part of it that `text` sets (the table that lacks a key, say).
 fn key_line(text: &str, key: &str) -> Option<usize> {
-    let mut offset = 0;
-    for line in text.split_inclusive('\n') {
-        let t = line.trim_start();
-        let is_key = t.strip_prefix(key).is_some_and(|rest| rest.trim_start().starts_with('='));
-        let is_header = t.starts_with('[')
-            && t.trim_end().trim_end_matches(']').rsplit(['.', '[']).next() == Some(key);
-        if is_key || is_header {
-            return Some(line_of(text, offset));
-        }
-        offset += line.len();
+    use toml::de::{DeTable, DeValue};
+    let root = DeTable::parse(text).ok()?;
+    let mut table: Option<&DeTable> = Some(root.get_ref());
+    let mut array: Option<&[toml::Spanned<DeValue>]> = None;
+    let mut line = None;
+    for step in steps(key) {
+        let (start, value) = match (step, table, array) {
+            (Step::Key(k), Some(t), _) => match t.get_key_value(k) {
+                Some((k, v)) => (k.span().start, v.get_ref()),
+                None => break,
+            },
+            (Step::Index(n), _, Some(items)) => match items.get(n) {
+                Some(v) => (v.span().start, v.get_ref()),
+                None => break,
+            },
+            _ => break,
+        };
+        line = Some(line_of(text, start));
+        (table, array) = match value {
+            DeValue::Table(t) => (Some(t), None),
+            DeValue::Array(a) => (None, Some(&a[..])),
+            _ => (None, None),
+        };
     }
-    None
+    line
 }
 
 #[cfg(test)]
@@ -165,8 +207,23 @@ mod tests {
         assert_eq!(origin(&frags, "t.x").map(|f| f.path.clone()), Some("a.toml".into()));
         assert_eq!(origin(&frags, "t.u.z").map(|f| f.path.clone()), Some("b.toml".into()));
         assert!(origin(&frags, "t.y").is_none());
-        assert_eq!(key_line("# c\n[t]\nx = 1\n", "x"), Some(3));
-        assert_eq!(key_line("[a.b]\n", "b"), Some(1));
+        assert_eq!(key_line("# c\n[t]\nx = 1\n", "t.x"), Some(3));
+        assert_eq!(key_line("[a.b]\n", "a.b"), Some(1));
         assert_eq!(key_line("xy = 1\n", "x"), None);
+    }
+
+    /// Found by tests/parse_config.rs: a key named like one of another table was reported at
+    /// that table's line, and one in an array was blamed on the including file.
+    #[test]
+    fn the_key_is_found_in_its_own_table_and_array() {
+        let text = "[a]\nx = 1\n[b]\nx = 2\ny = [\n  { z = 1 },\n  { z = 2 },\n]\n";
+        assert_eq!(key_line(text, "b.x"), Some(4));
+        assert_eq!(key_line(text, "b.y[1].z"), Some(7));
+        assert_eq!(key_line(text, "b.y[5]"), Some(5), "the deepest part the text has");
+        assert_eq!(key_line(text, "b.w"), Some(3), "the table that lacks the key");
+        assert_eq!(key_line("include = 3\n", "include"), Some(1));
+        let frags = [Fragment { path: "f.toml".into(), text: text.into(), table: table(text) }];
+        assert!(origin(&frags, "b.y[1].z").is_some());
+        assert!(origin(&frags, "b.y[2].z").is_none());
     }
 }

@@ -139,16 +139,14 @@ impl Default for CalibrationConfig {
 impl Config {
     /// Read, parse and validate a configuration file.
     pub fn load(path: &Path) -> Result<Config, ConfigError> {
-        let text = std::fs::read_to_string(path)
-            .map_err(|source| ConfigError::Read { path: path.to_path_buf(), source })?;
-        Config::from_toml_str(&text, path)
+        Config::from_toml_str(&error::read_text(path)?, path)
     }
 
     /// Parse and validate `text`, read from `path` (named in errors, base of relative paths),
     /// with the fragments it includes merged over it.
     pub fn from_toml_str(text: &str, path: &Path) -> Result<Config, ConfigError> {
         let table: toml::Table = error::parse_toml(text, path)?;
-        let mut config: Config = match include::includes(&table, path)? {
+        let mut config: Config = match include::includes(&table, text, path)? {
             None => error::parse_toml(text, path)?,
             Some(files) => Config::merged(table, &files, text, path)?,
         };

@@ -242,3 +242,32 @@ fn an_included_bad_value_is_listed_with_its_key() {
     let ConfigError::Invalid { problems, .. } = &e else { panic!("{e}") };
     assert!(problems.iter().any(|p| p.key == "calibration.laser.intrinsics.fx"), "{e}");
 }
+
+/// Found by tests/parse_config.rs: what was wrong was reported without a line (a malformed
+/// `include`, a file that is not UTF-8), at another table's key of the same name, or on the
+/// including file for a table only a fragment has.
+#[test]
+fn fuzzed_errors_name_their_file_and_line() {
+    let main = with_fragments("line", "include = 3", &[]);
+    let text = std::fs::read_to_string(&main).unwrap();
+    let include_line = text.lines().position(|l| l.starts_with("include = 3")).unwrap() + 1;
+    let e = Config::load(&main).unwrap_err();
+    assert!(matches!(e, ConfigError::Parse { line: Some(l), .. } if l == include_line), "{e}");
+
+    std::fs::write(&main, b"[devices]\nbackend = \"s\xffm\"\n").unwrap();
+    let e = Config::load(&main).unwrap_err();
+    assert!(e.to_string().contains("main.toml:2: (file): not UTF-8 text: byte 0xff"), "{e}");
+
+    let same_name = "[calibration.laser.intrinsics]\nwidth = 640\n[calibration.stereo.left]\n\
+                     width = -0.0\n";
+    let main = with_fragments("twin", "include = [\"f.toml\"]", &[("f.toml", same_name)]);
+    let e = Config::load(&main).unwrap_err();
+    assert!(e.to_string().contains("f.toml:4: calibration.stereo.left.width"), "{e}");
+
+    // The fragment's table merges into the file's, which has the key; a file without it:
+    let main = with_fragments("partial", "include = [\"p.toml\"]", &[("p.toml", "")]);
+    std::fs::write(main.with_file_name("p.toml"), "[fusion.laser]\ntz_mm = {}\n").unwrap();
+    std::fs::write(&main, "include = [\"p.toml\"]\n").unwrap();
+    let e = Config::load(&main).unwrap_err();
+    assert!(e.to_string().contains("p.toml:2: fusion.laser.tz_mm: missing field `mean`"), "{e}");
+}

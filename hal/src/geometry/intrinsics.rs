@@ -109,7 +109,16 @@ impl Intrinsics {
         if p.finite("distortion", &self.distortion) && p.is_empty() {
             let border = [(0.0, 0.0), (w, 0.0), (0.0, h), (w, h), (w / 2.0, 0.0), (0.0, h / 2.0)];
             let invertible = border.iter().all(|&(u, v)| self.unproject(u, v).is_some());
-            p.check("distortion", invertible, "cannot be inverted over the image (folds over)");
+            // It depends on the focal lengths and principal point too: the message names them.
+            let Intrinsics { fx, fy, cx, cy, .. } = *self;
+            p.check(
+                "distortion",
+                invertible,
+                format!(
+                    "cannot be inverted over the image (folds over) with fx = {fx}, fy = {fy}, \
+                     cx = {cx}, cy = {cy}"
+                ),
+            );
         }
         p.into_vec()
     }

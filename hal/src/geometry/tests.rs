@@ -43,6 +43,17 @@ fn strong_distortion_is_inverted_or_refused() {
     assert_eq!(huge.problems("cam")[0].0, "cam.width");
 }
 
+/// Found by tests/parse_config.rs: a focal length of 3e-163 px passes its own check and makes
+/// the distortion fold over; the problem must name the focal length it comes from.
+#[test]
+fn a_fold_over_names_the_focal_lengths() {
+    let tiny = Intrinsics { fx: 2.971888740844884e-163, ..cam() };
+    let problems = tiny.problems("cam");
+    let (key, reason) = &problems[0];
+    assert_eq!(key, "cam.distortion");
+    assert!(reason.contains("fx = 0.000") && reason.contains("fy = 500"), "{reason}");
+}
+
 #[test]
 fn level_mount_maps_optical_axis_forward() {
     let m =
