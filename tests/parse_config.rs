@@ -261,7 +261,9 @@ proptest! {
                 check_names_the_file(&e, config)?;
                 if let ConfigError::Parse { line: Some(l), message, .. } = &e {
                     if !message.starts_with("missing field") {
-                        prop_assert!(*l >= fuzz::line_at(&bytes, first), "{e}: edit at byte {first}");
+                        // An unclosed `[` is reported where it opens.
+                        let start = g.outline.statement_start(fuzz::line_at(&bytes, first));
+                        prop_assert!(*l >= start, "{e}: edit at byte {first}");
                     }
                     prop_assert!(*l <= fuzz::line_at(&bytes, bytes.len()), "{e}");
                 }

@@ -400,6 +400,14 @@ pub struct TomlOutline {
     pub headers: Vec<(usize, String)>,
 }
 
+impl TomlOutline {
+    /// The first line of the key whose value spans `line` (`line` itself outside values that
+    /// span lines): TOML reports an unclosed `[` where it opens.
+    pub fn statement_start(&self, line: usize) -> usize {
+        self.keys.iter().find(|k| (k.line..=k.end).contains(&line)).map_or(line, |k| k.line)
+    }
+}
+
 /// The outline of `text`.
 pub fn toml_outline(text: &str) -> TomlOutline {
     let mut out = TomlOutline::default();

@@ -130,8 +130,8 @@ impl BoardSpec {
                 return err(
                     "marker_mm",
                     format!(
-                        "a {}x{} ChArUco board has {markers} markers; the simulator draws \
-                         DICT_4X4_50, which has 50",
+                        "a {}x{} (cols x rows) ChArUco board has {markers} markers; the \
+                         simulator draws DICT_4X4_50, which has 50",
                         self.cols, self.rows
                     ),
                 );

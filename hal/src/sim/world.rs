@@ -53,7 +53,7 @@ pub enum WorldError {
         source: std::io::Error,
     },
     /// The text is not TOML, or does not match the format (wrong type, unknown key, ...).
-    #[error("{}:{line}: {key}: {message}", path.display())]
+    #[error("{}:{line}: {}{message}", path.display(), if key.is_empty() { String::new() } else { format!("{key}: ") })]
     Parse {
         /// The file (or the origin name given to [`World::from_toml_str`]).
         path: PathBuf,
@@ -188,8 +188,16 @@ pub struct World {
 impl World {
     /// Read and validate a world file.
     pub fn load(path: &Path) -> Result<World, WorldError> {
-        let text = std::fs::read_to_string(path)
-            .map_err(|source| WorldError::Read { path: path.to_path_buf(), source })?;
+        use crate::text::{read_utf8, TextError};
+        let text = read_utf8(path).map_err(|e| match e {
+            TextError::Io(source) => WorldError::Read { path: path.to_path_buf(), source },
+            TextError::NotUtf8 { line, .. } => WorldError::Parse {
+                path: path.to_path_buf(),
+                key: String::new(),
+                line,
+                message: e.to_string(),
+            },
+        })?;
         World::from_toml_str(&text, &path.display().to_string())
     }
 

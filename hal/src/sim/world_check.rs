@@ -52,7 +52,10 @@ fn object(key: &str, o: &ObjectSpec) -> Result<(), Problem> {
         if f.edge >= edges {
             return err(
                 &format!("faces[{k}].edge"),
-                format!("the object has {edges} faces (0..{edges})"),
+                format!(
+                    "{} is past the last face of its polygon ({edges} faces, 0..{edges})",
+                    f.edge
+                ),
             );
         }
         texture(&format!("{key}.faces[{k}].texture"), &f.texture)?;
@@ -101,7 +104,14 @@ fn polygon(key: &str, p: &[[f64; 2]], closed: bool) -> Result<(), Problem> {
                 segments_touch(a, b, c, d)
             };
             if hit {
-                return Err((key.into(), format!("is self-intersecting: edges {i} and {j} cross")));
+                // The closing edge exists only because of `closed`, which may be the mistake.
+                let closing = if closed && j == edges - 1 {
+                    format!(" (edge {j} closes the polygon: closed = true)")
+                } else {
+                    String::new()
+                };
+                let reason = format!("is self-intersecting: edges {i} and {j} cross{closing}");
+                return Err((key.into(), reason));
             }
         }
     }
