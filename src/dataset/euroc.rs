@@ -105,8 +105,7 @@ fn find_root(dir: &Path) -> Result<PathBuf, EurocError> {
 /// The intrinsics and `body_from_camera` (metres) from `<camera_dir>/sensor.yaml`.
 fn read_camera(camera_dir: &Path) -> Result<(Intrinsics, Isometry3<f64>), EurocError> {
     let path = camera_dir.join("sensor.yaml");
-    let text = std::fs::read_to_string(&path)
-        .map_err(|source| EurocError::Io { path: path.clone(), source })?;
+    let text = read_text(&path, |path, line, message| EurocError::Syntax { path, line, message })?;
     parse_camera(&text, &path)
 }
 
@@ -226,8 +225,7 @@ pub(crate) fn stereo_calibration(
 /// The frames of `<camera_dir>/data.csv`: timestamp → (image path, line).
 fn read_data_csv(camera_dir: &Path) -> Result<BTreeMap<u64, (PathBuf, usize)>, EurocError> {
     let path = camera_dir.join("data.csv");
-    let text = std::fs::read_to_string(&path)
-        .map_err(|source| EurocError::Io { path: path.clone(), source })?;
+    let text = read_text(&path, |path, line, message| EurocError::Csv { path, line, message })?;
     let mut frames = BTreeMap::new();
     for (number, raw) in text.lines().enumerate() {
         let line = number + 1;
@@ -252,6 +250,18 @@ fn read_data_csv(camera_dir: &Path) -> Result<BTreeMap<u64, (PathBuf, usize)>, E
         }
     }
     Ok(frames)
+}
+
+/// The text of `path`; a file that is not UTF-8 is refused at its line, by `not_text`.
+fn read_text(
+    path: &Path,
+    not_text: fn(PathBuf, usize, String) -> EurocError,
+) -> Result<String, EurocError> {
+    use dsloc_hal::text::{read_utf8, TextError};
+    read_utf8(path).map_err(|e| match e {
+        TextError::Io(source) => EurocError::Io { path: path.into(), source },
+        TextError::NotUtf8 { line, .. } => not_text(path.into(), line, e.to_string()),
+    })
 }
 
 /// The timestamps both cameras have, sorted, and how many frames only one has.

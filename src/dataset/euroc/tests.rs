@@ -97,6 +97,13 @@ fn syntax_errors_name_the_line() {
         ("a: [1, 2,\n3\nb: 4\n", "cam0/sensor.yaml:1: `a`: list opened here is never closed"),
         ("a: [1,, 2]\n", "cam0/sensor.yaml:1: `a`: empty list element"),
         ("a: [1, [2]]\n", "cam0/sensor.yaml:1: `a`: nested lists are not supported"),
+        // Found by tests/parse_euroc.rs: a list without its `]` ran into the next key's list
+        // and was reported there.
+        (
+            "a: [1, 2,\n  3\nb: [4]\n",
+            "cam0/sensor.yaml:1: `a`: list opened here is not closed before the `[` on line 3 \
+             (nested lists are not supported)",
+        ),
         ("a: [1] x\n", "cam0/sensor.yaml:1: `a`: unexpected `x` after `]`"),
         ("a: 1\nb: 2\na: 3\n", "cam0/sensor.yaml:3: duplicate key `a`"),
         ("m:\n  a: 1\n   b: 2\n", "cam0/sensor.yaml:3: `b` is not aligned with its map"),
@@ -108,6 +115,17 @@ fn syntax_errors_name_the_line() {
         let e = message(doc(text));
         assert!(e.starts_with(expected), "{text:?}: {e}");
     }
+}
+
+/// Found by tests/parse_euroc.rs: blanks inside a list took time quadratic in their number
+/// (a 50 kB line: 1 s; this one would take hours).
+#[test]
+fn a_long_line_in_a_list_reads_in_linear_time() {
+    let text = format!("a: [1,{}\n 2]\n", " ".repeat(2_000_000));
+    let t = std::time::Instant::now();
+    let d = doc(&text).unwrap();
+    assert_eq!(d.numbers::<2>("a").unwrap(), ([1.0, 2.0], 1));
+    assert!(t.elapsed() < std::time::Duration::from_secs(2), "{:?}", t.elapsed());
 }
 
 #[test]

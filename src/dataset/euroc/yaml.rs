@@ -64,7 +64,7 @@ impl Document {
             let line_no = number + 1;
             let line = strip_comment(raw);
             if let Some(mut list) = open.take() {
-                if list.feed(line, line_no).map_err(|m| syntax(line_no, m))? {
+                if list.feed(line, line_no).map_err(|(l, m)| syntax(l, m))? {
                     push(&mut entries, list.finish()).map_err(|(l, m)| syntax(l, m))?;
                 } else {
                     open = Some(list);
@@ -114,7 +114,7 @@ impl Document {
                     current_line: line_no,
                     saw_comma: false,
                 };
-                if list.feed(list_text, line_no).map_err(|m| syntax(line_no, m))? {
+                if list.feed(list_text, line_no).map_err(|(l, m)| syntax(l, m))? {
                     push(&mut entries, list.finish()).map_err(|(l, m)| syntax(l, m))?;
                 } else {
                     open = Some(list);
@@ -222,8 +222,9 @@ impl Document {
 }
 
 impl OpenList {
-    /// Consume list text up to `]`; whether the list is now closed.
-    fn feed(&mut self, text: &str, line: usize) -> Result<bool, String> {
+    /// Consume list text (of `line`) up to `]`; whether the list is now closed. An error has
+    /// the line to report.
+    fn feed(&mut self, text: &str, line: usize) -> Result<bool, (usize, String)> {
         for (i, c) in text.char_indices() {
             match c {
                 ',' | ']' => {
@@ -233,7 +234,7 @@ impl OpenList {
                     {
                         // `[]`: an empty list.
                     } else if element.is_empty() {
-                        return Err(format!("`{}`: empty list element", self.key));
+                        return Err((line, format!("`{}`: empty list element", self.key)));
                     } else {
                         self.elements.push((element, self.current_line));
                     }
@@ -241,21 +242,38 @@ impl OpenList {
                     if c == ']' {
                         let after = text[i + 1..].trim();
                         if !after.is_empty() {
-                            return Err(format!("`{}`: unexpected `{after}` after `]`", self.key));
+                            let message = format!("`{}`: unexpected `{after}` after `]`", self.key);
+                            return Err((line, message));
                         }
                         return Ok(true);
                     }
                 }
-                '[' => return Err(format!("`{}`: nested lists are not supported", self.key)),
+                '[' if line == self.line => {
+                    return Err((line, format!("`{}`: nested lists are not supported", self.key)))
+                }
+                // Most likely the list lacks its `]`, and the next key's list begins.
+                '[' => {
+                    let message = format!(
+                        "`{}`: list opened here is not closed before the `[` on line {line} \
+                         (nested lists are not supported)",
+                        self.key
+                    );
+                    return Err((self.line, message));
+                }
+                // An element's leading blanks are dropped (unquote would trim them), so that
+                // whether it has begun is `is_empty`, not a scan: a long blank line stays linear.
+                c if c.is_whitespace() && self.current.is_empty() => {}
                 c => {
-                    if self.current.trim().is_empty() && !c.is_whitespace() {
+                    if self.current.is_empty() {
                         self.current_line = line;
                     }
                     self.current.push(c);
                 }
             }
         }
-        self.current.push(' ');
+        if !self.current.is_empty() {
+            self.current.push(' ');
+        }
         Ok(false)
     }
 
