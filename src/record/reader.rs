@@ -67,8 +67,10 @@ impl Recording {
     ///
     /// A file that ends before its footer (its writer was killed or is still writing) gives
     /// every event of every complete chunk, then [`RecordError::Truncated`] as its last item.
-    /// Any other error (a damaged chunk, a message that does not decode) is also the last
-    /// item: the iterator ends after the first error.
+    /// Any other error (a damaged chunk, a message that does not decode, a message of a
+    /// recorder channel whose predecessors are missing because damage made the reader pass
+    /// over their records) is also the last item: the iterator ends after the first error, and
+    /// every event before it is one the recorder wrote, in order.
     pub fn events(&self) -> impl Iterator<Item = Result<Recorded, RecordError>> + '_ {
         Events {
             path: &self.path,

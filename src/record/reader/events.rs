@@ -25,6 +25,8 @@ pub(super) struct ChannelInfo {
     pub(super) topic: String,
     /// What it carries, or why it cannot be read (reported at its first message).
     pub(super) kind: Result<Kind, String>,
+    /// The sequence number of its last message read (0 before the first).
+    pub(super) last_sequence: u32,
 }
 
 /// The iterator of [`Recording::events`](super::Recording::events).
@@ -102,10 +104,14 @@ impl Events<'_> {
                 Owned::Channel { id, schema_id, topic, message_encoding } => {
                     let schema = self.schemas.get(&schema_id).map(String::as_str).unwrap_or("");
                     let kind = classify(&topic, schema, &message_encoding);
-                    self.channels.insert(id, ChannelInfo { topic, kind });
+                    // The summary repeats the channels; the count goes on.
+                    let last_sequence = self.channels.get(&id).map_or(0, |c| c.last_sequence);
+                    self.channels.insert(id, ChannelInfo { topic, kind, last_sequence });
                 }
-                Owned::Message { channel_id, log_time, data } => {
-                    let result = self.message(channel_id, log_time, &data);
+                Owned::Message { channel_id, sequence, log_time, data } => {
+                    let result = self
+                        .follows(channel_id, sequence)
+                        .and_then(|()| self.message(channel_id, log_time, &data));
                     self.messages += 1;
                     match result {
                         Ok(Some(event)) => return Some(Ok(event)),
@@ -116,6 +122,30 @@ impl Events<'_> {
                 Owned::Header | Owned::Metadata { .. } | Owned::Footer | Owned::Other => {}
             }
         }
+    }
+}
+
+impl Events<'_> {
+    /// The recorder numbers each of its channels' messages 1, 2, 3, ...: a gap means that
+    /// damage made the reader skip records (a chunk whose opcode or length is damaged reads as
+    /// another record, which is passed over), and the events after it must not be given out
+    /// as if none were missing. Other writers' channels are not checked.
+    fn follows(&mut self, channel_id: u16, sequence: u32) -> Result<(), RecordError> {
+        let Some(channel) = self.channels.get_mut(&channel_id) else { return Ok(()) };
+        if !matches!(channel.kind, Ok(Kind::Fixed(_) | Kind::Json)) {
+            return Ok(());
+        }
+        let last = channel.last_sequence;
+        if sequence == last.wrapping_add(1) {
+            channel.last_sequence = sequence;
+            return Ok(());
+        }
+        let topic = channel.topic.clone();
+        let reason = format!(
+            "message {sequence} of the topic follows message {last}: messages are missing \
+             (damaged data)"
+        );
+        Err(self.corrupt(&topic, reason))
     }
 }
 

@@ -6,12 +6,20 @@ use mcap::records::Record;
 use mcap::sans_io::linear_reader::{LinearReadEvent, LinearReader, LinearReaderOptions};
 use mcap::McapError;
 use std::fs::File;
-use std::io::Read;
+use std::io::{BufReader, Read};
 use std::path::{Path, PathBuf};
 
-/// No record of a recording is larger than this (a corrupt length fails instead of
-/// allocating it).
-const RECORD_LENGTH_LIMIT: usize = 1 << 30;
+/// No record of a recording is larger than this, a chunk (uncompressed) at its largest: it
+/// ends past [`CHUNK_SIZE`](crate::record::CHUNK_SIZE) with one message, at most an
+/// 8192 × 8192 image (the largest the calibration allows), plus the records' framing. A
+/// corrupt length beyond fails instead of being allocated (the mcap reader zero-fills the
+/// buffer it decompresses into).
+const RECORD_LENGTH_LIMIT: usize = crate::record::CHUNK_SIZE as usize + 8192 * 8192 + (1 << 20);
+
+/// The most the file is asked for at a time: the reader wants a record's whole length at
+/// once, and a corrupt one would otherwise be allocated (and zero-filled) before reading
+/// finds the file shorter.
+const READ_PIECE: usize = 1 << 16;
 
 /// What the event reader needs of a record, owned.
 pub(super) enum Owned {
@@ -19,7 +27,7 @@ pub(super) enum Owned {
     Metadata { name: String, version: Option<String> },
     Schema { id: u16, name: String },
     Channel { id: u16, schema_id: u16, topic: String, message_encoding: String },
-    Message { channel_id: u16, log_time: u64, data: Vec<u8> },
+    Message { channel_id: u16, sequence: u32, log_time: u64, data: Vec<u8> },
     Footer,
     Other,
 }
@@ -36,7 +44,9 @@ pub(super) enum Stop {
 /// any record of the chunk is given out, so a half-written chunk gives nothing.
 pub(super) struct Records {
     path: PathBuf,
-    file: File,
+    /// Buffered: the reader asks for each record's header and body in turn, a few bytes each
+    /// for the many small records (message indexes, the summary).
+    file: BufReader<File>,
     reader: LinearReader,
 }
 
@@ -49,7 +59,7 @@ impl Records {
             .with_record_length_limit(RECORD_LENGTH_LIMIT);
         Ok(Records {
             path: path.to_path_buf(),
-            file,
+            file: BufReader::with_capacity(READ_PIECE, file),
             reader: LinearReader::new_with_options(options),
         })
     }
@@ -64,7 +74,8 @@ impl Records {
             };
             match event {
                 LinearReadEvent::ReadRequest(n) => {
-                    let buf = self.reader.insert(n);
+                    // Asked again for the rest while the file has it.
+                    let buf = self.reader.insert(n.min(READ_PIECE));
                     let read = loop {
                         match self.file.read(buf) {
                             Ok(k) => break k,
@@ -93,6 +104,7 @@ impl Records {
                         },
                         Record::Message { header, data } => Owned::Message {
                             channel_id: header.channel_id,
+                            sequence: header.sequence,
                             log_time: header.log_time,
                             data: data.into_owned(),
                         },
