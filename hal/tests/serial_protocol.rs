@@ -1,9 +1,15 @@
-//! The wheel protocol encoder/parser and line assembler: examples and properties.
+//! The wheel protocol encoder/parser and line assembler: examples and properties. The
+//! properties of bad input run the serial lines' share of the fuzz cases (issue 17: 10^5 in
+//! all, `DSLOC_FUZZ_CASES`; tests/support/fuzz.rs).
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+
+#[path = "../../tests/support/fuzz.rs"]
+mod fuzz;
 
 use dsloc_hal::serial::line::LineAssembler;
 use dsloc_hal::serial::protocol::*;
 use proptest::prelude::*;
+use proptest::sample::Index;
 
 #[test]
 fn checksum_and_framing_follow_the_spec() {
@@ -93,7 +99,68 @@ fn close(a: f64, b: f64, tol: f64) -> bool {
     (a - b).abs() <= tol
 }
 
+/// A valid line: a command or a reply, as encoded.
+fn valid_line() -> impl Strategy<Value = String> {
+    let reply = (any::<u32>(), odo(), 0..4u8, any::<u64>(), "[ -~]{0,30}").prop_map(
+        |(seq, o, kind, t_us, text)| {
+            let body = match kind {
+                0 => ReplyBody::Done(o),
+                1 => ReplyBody::Odometry(o),
+                2 => ReplyBody::Status { state: StateWord::Fault, t_us, detail: text },
+                _ => ReplyBody::Error { code: "RANGE".into(), text },
+            };
+            encode_reply(&Reply { seq, body })
+        },
+    );
+    prop_oneof![(any::<u32>(), command()).prop_map(|(seq, c)| encode_command(seq, &c)), reply]
+}
+
 proptest! {
+    #![proptest_config(fuzz::config("serial_protocol", 0.2))]
+
+    /// One byte of a valid line changed, wherever it is (`$`, payload, checksum, CR LF): the
+    /// XOR checksum and the framing refuse it, as both a command and a reply.
+    #[test]
+    fn a_changed_byte_is_always_refused(line in valid_line(), at in any::<Index>(), to in any::<u8>()) {
+        let mut bytes = line.clone().into_bytes();
+        let k = at.index(bytes.len());
+        prop_assume!(bytes[k] != to);
+        bytes[k] = to;
+        prop_assert!(parse_command(&bytes).is_err(), "{:?}", String::from_utf8_lossy(&bytes));
+        prop_assert!(parse_reply(&bytes).is_err(), "{:?}", String::from_utf8_lossy(&bytes));
+    }
+
+    /// A stream of valid lines with bytes edited from some point on: every line that ended
+    /// before the damage comes out of the assembler as sent, and parses.
+    #[test]
+    fn lines_before_the_damage_come_through(
+        lines in proptest::collection::vec(valid_line(), 1..8),
+        edits in fuzz::edits(4),
+        chunk in 1..40usize,
+    ) {
+        let stream: String = lines.concat();
+        let (bytes, first) = fuzz::apply(stream.as_bytes(), &edits);
+        let mut a = LineAssembler::new();
+        let mut out = Vec::new();
+        for piece in bytes.chunks(chunk) {
+            a.push(piece, &mut out);
+        }
+        let mut end = 0;
+        for (i, line) in lines.iter().enumerate() {
+            end += line.len();
+            if end > first {
+                break;
+            }
+            let got = out.get(i).cloned().unwrap_or(Err(ProtocolError::Truncated));
+            prop_assert_eq!(got.as_deref(), Ok(line.trim_end().as_bytes()), "line {}", i);
+            prop_assert!(parse_command(line.as_bytes()).is_ok() || parse_reply(line.as_bytes()).is_ok());
+        }
+    }
+}
+
+proptest! {
+    #![proptest_config(fuzz::config("serial_protocol", 0.3))]
+
     #[test]
     fn arbitrary_bytes_never_panic(bytes in proptest::collection::vec(any::<u8>(), 0..300)) {
         let _ = parse_reply(&bytes);
@@ -107,6 +174,11 @@ proptest! {
         }
     }
 
+}
+
+proptest! {
+    #![proptest_config(fuzz::config("serial_protocol", 0.2))]
+
     #[test]
     fn near_valid_lines_never_panic(payload in "[0-9A-Z,.\\-]{0,40}", sum in "[0-9A-Fa-f*]{0,3}") {
         let line = format!("${payload}*{sum}\r\n");
@@ -115,6 +187,11 @@ proptest! {
         let _ = parse_reply(frame_line(&payload).as_bytes());
         let _ = parse_command(frame_line(&payload).as_bytes());
     }
+
+}
+
+proptest! {
+    #![proptest_config(fuzz::config("serial_protocol", 0.05))]
 
     #[test]
     fn commands_round_trip(seq in any::<u32>(), cmd in command()) {
