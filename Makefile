@@ -7,7 +7,7 @@ APT_PACKAGES := libopencv-dev clang libclang-dev libudev-dev pkg-config fonts-de
 OUT ?= out
 
 .PHONY: all deps build run test lint fmt bench clean install uninstall pyvenv peers-venv \
-  bench-peers
+  bench-peers fuzz
 
 all: build
 
@@ -39,6 +39,15 @@ run: build
 
 test: deps pyvenv
 	$(CARGO) test --workspace
+
+# Generated bad input for the parsers of what comes from outside (the configuration and its
+# fragments, world files, EuRoC sensor.yaml and data.csv, recordings, wheel-controller lines):
+# FUZZ_CASES cases per parser, where `make test` runs 10^5 (BENCHMARKS.md has the times). The
+# test profile is optimized and keeps overflow checks, which turn a silent wrap into a failure.
+FUZZ_CASES ?= 1000000
+fuzz: deps
+	DSLOC_FUZZ_CASES=$(FUZZ_CASES) $(CARGO) test --test parse_config --test parse_euroc --test parse_mcap
+	DSLOC_FUZZ_CASES=$(FUZZ_CASES) $(CARGO) test -p dsloc-hal --test parse_world --test serial_protocol
 
 # The Python examples' environment (examples/python; tests/daemon_ipc.rs, tests/record_foxglove.rs):
 # target/pyvenv with the iceoryx2 package of the crate's version, and for the recording checker

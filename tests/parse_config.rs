@@ -5,7 +5,7 @@
 //! `[sim.*]`, ...), each group a document of its own, so that a case costs tens of µs.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // tests fail by panicking
 
-#[path = "support/fuzz.rs"]
+#[path = "support/fuzz/mod.rs"]
 mod fuzz;
 
 use dsloc::config::{Config, ConfigError};
@@ -74,7 +74,7 @@ struct Folder {
 }
 
 fn folder() -> Folder {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = fuzz::temp_dir();
     std::fs::create_dir(dir.path().join("worlds")).unwrap();
     std::fs::write(dir.path().join("worlds/lab.toml"), WORLD).unwrap();
     let config = dir.path().join("dsloc.toml");

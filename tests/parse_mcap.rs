@@ -5,7 +5,7 @@
 //! [`RecordError`] naming the file; a file cut anywhere ends with [`RecordError::Truncated`].
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // tests fail by panicking
 
-#[path = "support/fuzz.rs"]
+#[path = "support/fuzz/mod.rs"]
 mod fuzz;
 
 use dsloc::record::{Compression, RecordError, Recorded, Recorder, Recording};
@@ -34,7 +34,7 @@ fn step(step: u64) -> Vec<Recorded> {
         Recorded::Laser(LaserFrame {
             meta: FrameMeta { seq: step, stamp: Stamp(t + 1) },
             laser_on: image(16, 8, step),
-            laser_off: (step % 2 == 0).then(|| image(16, 8, step + 100)),
+            laser_off: step.is_multiple_of(2).then(|| image(16, 8, step + 100)),
         }),
         Recorded::Stereo(StereoFrame {
             meta: FrameMeta { seq: step, stamp: Stamp(t + 2) },
@@ -125,7 +125,7 @@ static FIXTURES: LazyLock<Vec<Fixture>> = LazyLock::new(|| {
 thread_local! {
     /// Each test thread's file.
     static FILE: (tempfile::TempDir, PathBuf) = {
-        let dir = tempfile::tempdir().unwrap();
+        let dir = fuzz::temp_dir();
         let path = dir.path().join("case.mcap");
         (dir, path)
     };

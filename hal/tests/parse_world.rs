@@ -4,7 +4,7 @@
 //! naming the file, the key, and the line the spoiled text is on where the error has one.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // tests fail by panicking
 
-#[path = "../../tests/support/fuzz.rs"]
+#[path = "../../tests/support/fuzz/mod.rs"]
 mod fuzz;
 
 use dsloc_hal::sim::world::{World, WorldError};
@@ -72,7 +72,7 @@ struct Folder {
 
 thread_local! {
     static FOLDER: Folder = {
-        let dir = tempfile::tempdir().unwrap();
+        let dir = fuzz::temp_dir();
         let world = dir.path().join("world.toml");
         Folder { _dir: dir, world }
     };

@@ -1,9 +1,9 @@
 //! The wheel protocol encoder/parser and line assembler: examples and properties. The
 //! properties of bad input run the serial lines' share of the fuzz cases (issue 17: 10^5 in
-//! all, `DSLOC_FUZZ_CASES`; tests/support/fuzz.rs).
+//! all, `DSLOC_FUZZ_CASES`; tests/support/fuzz/mod.rs).
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-#[path = "../../tests/support/fuzz.rs"]
+#[path = "../../tests/support/fuzz/mod.rs"]
 mod fuzz;
 
 use dsloc_hal::serial::line::LineAssembler;
