@@ -95,7 +95,7 @@ fn each_group_of_the_shipped_file_is_valid_alone() {
     }
 }
 
-/// The part of an error's message that names where: the file, and the line when it has one.
+/// The error names the file.
 fn check_names_the_file(e: &ConfigError, file: &Path) -> Result<(), TestCaseError> {
     let text = e.to_string();
     let name = file.file_name().unwrap().to_string_lossy();

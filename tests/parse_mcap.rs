@@ -182,12 +182,36 @@ fn any_fixture() -> impl Strategy<Value = &'static Fixture> {
 }
 
 proptest! {
-    #![proptest_config(fuzz::config("parse_mcap", 1.0))]
+    #![proptest_config(fuzz::config("parse_mcap", 0.7))]
 
     /// Bytes flipped, set, inserted, deleted or cut anywhere.
     #[test]
     fn edited_bytes_keep_the_events_before_the_damage(f in any_fixture(), edits in fuzz::edits(4)) {
         let (bytes, first) = fuzz::apply(&f.bytes, &edits);
+        let r = read(&bytes);
+        check_read(f, &r, first)?;
+    }
+}
+
+proptest! {
+    #![proptest_config(fuzz::config("parse_mcap", 0.3))]
+
+    /// One to three bytes flipped or set in the header of a step's chunk (its opcode, length,
+    /// times, sizes, CRC and compression), where a damaged field can make the reader allocate,
+    /// misframe or pass over the chunk.
+    #[test]
+    fn a_damaged_chunk_header_keeps_the_steps_before(
+        f in any_fixture(),
+        chunk in 1..=STEPS as usize,
+        damage in proptest::collection::vec((0..64usize, any::<u8>(), any::<bool>()), 1..=3),
+    ) {
+        let start = f.flushed[chunk - 1].0;
+        let mut bytes = f.bytes.clone();
+        for &(offset, byte, flip) in &damage {
+            let k = start + offset;
+            bytes[k] = if flip { bytes[k] ^ (1 << (byte % 8)) } else { byte };
+        }
+        let first = start + damage.iter().map(|d| d.0).min().unwrap_or(0);
         let r = read(&bytes);
         check_read(f, &r, first)?;
     }
@@ -219,6 +243,7 @@ fn a_cut_anywhere_keeps_every_complete_step() {
         }
     }
     assert!(cuts > 10_000, "{cuts} cuts");
+    eprintln!("{cuts} cuts");
 }
 
 /// Found by this file: a chunk whose opcode is damaged reads as an unknown record, which MCAP

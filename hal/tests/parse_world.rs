@@ -244,6 +244,7 @@ fn a_cut_anywhere_gives_a_named_error() {
         }
     }
     assert!(cuts > 10_000, "{cuts} cuts");
+    eprintln!("{cuts} cuts");
 }
 
 /// CRLF line ends read as LF ones.
