@@ -47,9 +47,9 @@ fn goals_out_of_bounds_are_refused_across_processes() {
     let bad = [
         (
             go_to(1, 1e308, 1e308),
-            "goal 1 refused: 1.41e308 m away (daemon.max_goal_distance_m 50.0 m)",
+            "goal 1 refused: 1.41e308 m away (daemon.max_goal_distance_m 50 m)",
         ),
-        (go_to(2, 50.5, 0.0), "goal 2 refused: 50.5 m away (daemon.max_goal_distance_m 50.0 m)"),
+        (go_to(2, 50.5, 0.0), "goal 2 refused: 50.5 m away (daemon.max_goal_distance_m 50 m)"),
         (GoalRequest { kind: 5, ..go_to(3, 1.0, 0.0) }, "goal 3 refused: unknown kind 5"),
         (go_to(4, f64::NAN, 0.0), "goal 4 refused: x, y or yaw is not a finite number"),
         (GoalRequest { use_yaw: 9, ..go_to(5, 1.0, 0.0) }, "goal 5 refused: use_yaw 9"),
@@ -92,7 +92,7 @@ fn goals_out_of_bounds_are_refused_across_processes() {
     let said = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(1), "{said}");
     assert!(
-        said.contains("goal 8: go to x 80.000 m, y 0.000 m: refused by the daemon: 80.0 m away"),
+        said.contains("goal 8: go to x 80.000 m, y 0.000 m: refused by the daemon: 80 m away"),
         "{said}"
     );
 

@@ -85,3 +85,25 @@ fn the_installed_configuration_is_the_robots_and_is_refused_until_filled_in() {
     assert!(ok.status.success(), "{}", String::from_utf8_lossy(&ok.stderr));
     assert!(String::from_utf8_lossy(&ok.stdout).contains("backend linux"));
 }
+
+/// Before it is calibrated the robot's file still serves the calibration: the commands that
+/// read its parameters take it, and `dsloc capture` (which takes the views that calibrate it)
+/// asks for the devices only.
+#[test]
+fn the_uncalibrated_robot_configuration_serves_the_calibration() {
+    let robot = repo().join("config/robot.toml");
+    let c = dsloc::config::Config::load(&robot).unwrap();
+    assert_eq!(c.devices.backend, dsloc::config::Backend::Linux);
+    let out = tempfile::tempdir().unwrap();
+    let capture = Command::new(env!("CARGO_BIN_EXE_dsloc"))
+        .args(["capture", "--views", "1", "--config", robot.to_str().unwrap(), "--calibration"])
+        .arg(out.path().join("views"))
+        .output()
+        .unwrap();
+    assert_eq!(capture.status.code(), Some(1));
+    let why = String::from_utf8_lossy(&capture.stderr);
+    assert!(why.contains("4 problem(s)") && why.contains("devices.wheel.port: not set"), "{why}");
+    assert!(!why.contains("calibration."), "capture needs no calibration: {why}");
+    // The documented distorted rig (docs/calibration.md) is a linux file without devices.
+    dsloc::config::Config::load(&repo().join("docs/img/src/distorted-rig.toml")).unwrap();
+}

@@ -14,7 +14,7 @@ mod fuzz;
 use dsloc::dataset::{CarmenError, CarmenLog};
 use proptest::prelude::*;
 use proptest::sample::Index;
-use std::io::Write;
+use std::io::{Read, Write};
 use std::path::Path;
 use std::sync::LazyLock;
 
@@ -120,15 +120,9 @@ fn check(name: &str, bytes: &[u8], damaged: usize) -> Result<(), TestCaseError> 
             prop_assert!(damaged <= VALID.scans[0].line, "the first scan was intact");
         }
         Err(CarmenError::Io { path: p, source }) => {
-            // Text that is not UTF-8 (or, gzip, a stream that is not deflate).
+            // Only a gzip stream that is not deflate (text that is not UTF-8 is a line's error).
             prop_assert_eq!(&p, &path);
-            let kind = source.kind();
-            prop_assert!(
-                kind == std::io::ErrorKind::InvalidData
-                    || (kind == std::io::ErrorKind::InvalidInput
-                        && bytes.starts_with(&[0x1f, 0x8b])),
-                "{source}"
-            );
+            prop_assert!(bytes.starts_with(&[0x1f, 0x8b]), "{source}");
         }
     }
     Ok(())
@@ -191,8 +185,13 @@ proptest! {
                 let kept: Vec<_> = VALID.scans.iter().filter(|s| s.line <= cut.lines).collect();
                 prop_assert_eq!(log.scans.iter().collect::<Vec<_>>(), kept);
             }
-            // Cut before the first scan's line was complete, or inside the gzip header.
-            Err(CarmenError::NoScans { .. }) => {}
+            // Cut before the first scan's line was complete (or inside the gzip header).
+            Err(CarmenError::NoScans { .. }) => {
+                let mut text = Vec::new();
+                let _ = flate2::read::MultiGzDecoder::new(&GZIP[..k]).read_to_end(&mut text);
+                let complete = text.iter().filter(|&&b| b == b'\n').count();
+                prop_assert!(complete < VALID.scans[0].line, "{complete} lines decompressed");
+            }
             Err(CarmenError::Io { source, .. }) => {
                 prop_assert!(k < 32, "cut at {k} of {}: {source}", GZIP.len());
             }

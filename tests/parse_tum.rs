@@ -84,11 +84,8 @@ fn check(name: &str, bytes: &[u8], damaged: usize) -> Result<Option<Trajectory>,
             prop_assert!(line >= damaged, "line {line} before the damage at {damaged}: {message}");
             prop_assert!(!message.is_empty());
         }
-        Err(TumError::Io { path: p, source }) => {
-            // Only text that is not UTF-8.
-            prop_assert_eq!(&p, &path);
-            prop_assert!(std::str::from_utf8(bytes).is_err(), "{source}");
-        }
+        // The file was just written: it reads.
+        Err(e @ TumError::Io { .. }) => prop_assert!(false, "{e}"),
     }
     Ok(None)
 }

@@ -24,7 +24,12 @@ pub enum TextError {
 
 /// The contents of `path`, which must be UTF-8.
 pub fn read_utf8(path: &Path) -> Result<String, TextError> {
-    String::from_utf8(std::fs::read(path)?).map_err(|e| {
+    utf8(std::fs::read(path)?)
+}
+
+/// `bytes` (a file's, decompressed, ...) as text, which must be UTF-8.
+pub fn utf8(bytes: Vec<u8>) -> Result<String, TextError> {
+    String::from_utf8(bytes).map_err(|e| {
         let bytes = e.as_bytes();
         let at = e.utf8_error().valid_up_to();
         let line_start = bytes[..at].iter().rposition(|&b| b == b'\n').map_or(0, |i| i + 1);

@@ -6,7 +6,7 @@ use super::wrote::count;
 use crate::calibrate::{
     board_for_view, board_view_cameras, capture_view, prepare_capture_dir, CaptureError,
 };
-use crate::config::Config;
+use crate::config::{Config, Purpose};
 use anyhow::{bail, Context};
 use dsloc_hal::sim::laser::SimLaserCamera;
 use dsloc_hal::sim::stereo::SimStereoCamera;
@@ -57,7 +57,7 @@ pub(super) fn run(args: &CaptureArgs) -> anyhow::Result<()> {
         .iter()
         .map(|m| crate::daemon::parse_move(m).map_err(|e| anyhow::anyhow!("--moves: {e}")))
         .collect::<anyhow::Result<Vec<Move>>>()?;
-    let config = Config::load(&args.config)?;
+    let config = Config::load_for(&args.config, Purpose::Capture)?;
     let dir = &args.calibration;
     // Before the devices open: a folder that cannot take the views costs nothing.
     crate::output::prepare_folder(dir)?;

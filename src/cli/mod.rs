@@ -35,7 +35,8 @@ struct Cli {
 
 #[derive(Debug, Subcommand)]
 enum Command {
-    /// Load and validate a configuration file (and the world it names); print every problem.
+    /// Load and validate a configuration file (and the world it names) as `dsloc run` would
+    /// run on it; print every problem (on the robot: every device and calibration key unset).
     CheckConfig {
         #[arg(long, default_value = "/etc/dsloc/dsloc.toml")]
         config: PathBuf,

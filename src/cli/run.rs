@@ -1,7 +1,7 @@
 //! `dsloc run`: the daemon. One line per step on stdout (with the error against the ground
 //! truth when the devices are simulated), logs on stderr, maps and a recording at the end.
 
-use crate::config::Config;
+use crate::config::{Config, Purpose};
 use crate::daemon::{self, Observer, RunOptions, StepEvent};
 use crate::fusion::axis_difference;
 use crate::map::{write_picture, Panel, PictureStyle};
@@ -36,7 +36,7 @@ pub(super) struct RunArgs {
 }
 
 pub(super) fn run(args: &RunArgs) -> anyhow::Result<()> {
-    let mut config = Config::load(&args.config)?;
+    let mut config = Config::load_for(&args.config, Purpose::Run)?;
     if let Some(p) = &args.ipc_prefix {
         config.daemon.ipc_prefix = p.clone();
         let problems = config.daemon.validate("--ipc-prefix");
@@ -229,16 +229,18 @@ fn write_maps(
         trajectory: localizer.trajectory().to_vec(),
     };
     let truth = (!truth.is_empty()).then_some(truth);
+    let mut written = Vec::new();
     for name in ["map.png", "map.svg"] {
-        write_picture(
-            &dir.join(name),
-            std::slice::from_ref(&panel),
-            truth,
-            &PictureStyle::default(),
-        )?;
+        let path = dir.join(name);
+        write_picture(&path, std::slice::from_ref(&panel), truth, &PictureStyle::default())?;
+        written.push(path);
     }
     let height = dsloc_hal::sim::rig::DEFAULT_LASER_HEIGHT_MM;
-    localizer.laser_map().write_ply(&dir.join("laser.ply"), height)?;
-    localizer.feature_map().write_ply(&dir.join("features.ply"))?;
-    Ok(["map.png", "map.svg", "laser.ply", "features.ply"].map(|n| dir.join(n)).to_vec())
+    let laser = dir.join("laser.ply");
+    localizer.laser_map().write_ply(&laser, height)?;
+    written.push(laser);
+    let features = dir.join("features.ply");
+    localizer.feature_map().write_ply(&features)?;
+    written.push(features);
+    Ok(written)
 }

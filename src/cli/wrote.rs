@@ -1,5 +1,5 @@
 //! What a command wrote, said once at its end, one line per file or folder:
-//! `dsloc: wrote out/run.mcap (22 steps, 3.4 MB)`, `dsloc: wrote out/maps/ (4 files, 1.2 MB)`.
+//! `dsloc: wrote out/run.mcap (22 steps, 17.8 MB)`, `dsloc: wrote out/maps/ (4 files, 465.5 kB)`.
 
 use crate::output::{human_size, total_size};
 use std::path::{Path, PathBuf};

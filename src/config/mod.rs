@@ -53,6 +53,20 @@ pub enum Backend {
     Linux,
 }
 
+/// What a configuration is loaded for. On the robot (`devices.backend = "linux"`) the daemon
+/// needs its devices and its calibration set in the files, because the built-in values are the
+/// simulator's; capturing the views that calibrate it needs only the devices.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Purpose {
+    /// Its parameters: calibration commands, experiments, tools, replay.
+    Read,
+    /// Capturing frames from its devices (`dsloc capture`): the device paths must be set.
+    Capture,
+    /// Running the daemon on it (`dsloc run`, `dsloc check-config`): the device paths and
+    /// every calibration table must be set.
+    Run,
+}
+
 /// `[devices]`: the hardware.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -138,14 +152,28 @@ impl Default for CalibrationConfig {
 }
 
 impl Config {
-    /// Read, parse and validate a configuration file.
+    /// Read, parse and validate a configuration file, for its parameters ([`Purpose::Read`]).
     pub fn load(path: &Path) -> Result<Config, ConfigError> {
-        Config::from_toml_str(&error::read_text(path)?, path)
+        Config::load_for(path, Purpose::Read)
+    }
+
+    /// Read, parse and validate a configuration file for `purpose`.
+    pub fn load_for(path: &Path, purpose: Purpose) -> Result<Config, ConfigError> {
+        Config::from_toml_str_for(&error::read_text(path)?, path, purpose)
     }
 
     /// Parse and validate `text`, read from `path` (named in errors, base of relative paths),
-    /// with the fragments it includes merged over it.
+    /// with the fragments it includes merged over it, for its parameters.
     pub fn from_toml_str(text: &str, path: &Path) -> Result<Config, ConfigError> {
+        Config::from_toml_str_for(text, path, Purpose::Read)
+    }
+
+    /// [`Config::from_toml_str`] for `purpose`.
+    pub fn from_toml_str_for(
+        text: &str,
+        path: &Path,
+        purpose: Purpose,
+    ) -> Result<Config, ConfigError> {
         let table: toml::Table = error::parse_toml(text, path)?;
         let (mut config, merged): (Config, toml::Table) =
             match include::includes(&table, text, path)? {
@@ -155,7 +183,7 @@ impl Config {
         config.source = Some(path.to_path_buf());
         let mut problems = validate::validate(&config);
         if config.devices.backend == Backend::Linux {
-            problems.extend(robot::unset_robot_keys(&merged));
+            problems.extend(robot::unset_robot_keys(&merged, purpose));
         }
         if !problems.is_empty() {
             return Err(ConfigError::Invalid { path: path.to_path_buf(), problems });

@@ -3,7 +3,7 @@
 //! that look right and are not. `config/robot.toml` (installed as /etc/dsloc/dsloc.toml) leaves
 //! them out, so a fresh install is refused until they are filled in.
 
-use super::Problem;
+use super::{Problem, Purpose};
 
 /// Keys a table must set on the robot, and where their values come from.
 struct Required {
@@ -75,11 +75,17 @@ const REQUIRED: &[Required] = &[
     },
 ];
 
-/// The keys of [`REQUIRED`] that `merged` (the file with its fragments merged over it) leaves
-/// to the built-in defaults, a problem per table.
-pub(super) fn unset_robot_keys(merged: &toml::Table) -> Vec<Problem> {
+/// The keys of [`REQUIRED`] that `purpose` needs and `merged` (the file with its fragments
+/// merged over it) leaves to the built-in defaults, a problem per table.
+pub(super) fn unset_robot_keys(merged: &toml::Table, purpose: Purpose) -> Vec<Problem> {
+    let needed = |r: &Required| match purpose {
+        Purpose::Read => false,
+        Purpose::Capture => r.table.starts_with("devices"),
+        Purpose::Run => true,
+    };
     REQUIRED
         .iter()
+        .filter(|r| needed(r))
         .filter_map(|r| {
             let table = lookup(merged, r.table);
             let missing: Vec<&str> = r
@@ -119,46 +125,78 @@ mod tests {
     use super::*;
     use crate::config::Config;
 
-    /// The list names every key of those tables in the defaults, and no other.
+    fn defaults() -> toml::Table {
+        toml::Table::try_from(Config::default()).unwrap()
+    }
+
+    /// The list names every key of its tables in the defaults (of a device, only where it is:
+    /// its timing and format have good defaults), and every calibration table is in it.
     #[test]
-    fn the_required_keys_are_the_tables_keys() {
-        let defaults = toml::Table::try_from(Config::default()).unwrap();
+    fn every_calibration_key_and_every_device_path_is_required() {
+        let defaults = defaults();
         for r in REQUIRED {
             let table = lookup(&defaults, r.table).unwrap();
             let mut leaves: Vec<&str> =
                 table.iter().filter(|(_, v)| !v.is_table()).map(|(k, _)| k.as_str()).collect();
             let mut keys = r.keys.to_vec();
             if r.table.starts_with("devices") {
-                // Of a device only where it is; its timing and format have good defaults.
                 leaves.retain(|k| keys.contains(k));
             }
             leaves.sort_unstable();
             keys.sort_unstable();
             assert_eq!(leaves, keys, "{}", r.table);
         }
+        // Every table under [calibration] that holds values.
+        fn tables(t: &toml::Table, at: String, out: &mut Vec<String>) {
+            if t.values().any(|v| !v.is_table()) {
+                out.push(at.clone());
+            }
+            for (k, v) in t {
+                if let Some(sub) = v.as_table() {
+                    tables(sub, format!("{at}.{k}"), out);
+                }
+            }
+        }
+        let mut calibration = Vec::new();
+        tables(lookup(&defaults, "calibration").unwrap(), "calibration".into(), &mut calibration);
+        for table in calibration {
+            assert!(REQUIRED.iter().any(|r| r.table == table), "{table} is not required");
+        }
     }
 
     #[test]
     fn a_file_that_sets_everything_has_no_unset_keys() {
-        let defaults = toml::Table::try_from(Config::default()).unwrap();
-        assert_eq!(unset_robot_keys(&defaults), []);
+        assert_eq!(unset_robot_keys(&defaults(), Purpose::Run), []);
     }
 
     #[test]
-    fn an_empty_file_names_every_table() {
-        let problems = unset_robot_keys(&toml::Table::new());
-        let keys: Vec<&str> = problems.iter().map(|p| p.key.as_str()).collect();
-        assert_eq!(keys.len(), REQUIRED.len());
-        assert!(keys.contains(&"devices.wheel.port"), "{keys:?}");
-        assert!(keys.contains(&"calibration.laser.laser_plane"), "{keys:?}");
+    fn an_empty_file_names_what_each_purpose_needs() {
+        let empty = toml::Table::new();
+        let keys = |purpose| -> Vec<String> {
+            unset_robot_keys(&empty, purpose).into_iter().map(|p| p.key).collect()
+        };
+        let run = keys(Purpose::Run);
+        assert_eq!(run.len(), REQUIRED.len());
+        assert!(run.contains(&"devices.wheel.port".into()), "{run:?}");
+        assert!(run.contains(&"calibration.laser.laser_plane".into()), "{run:?}");
+        // Capturing the calibration views needs the devices, not the calibration.
+        let capture = keys(Purpose::Capture);
+        assert_eq!(capture.len(), 4, "{capture:?}");
+        assert!(capture.iter().all(|k| k.starts_with("devices.")), "{capture:?}");
+        assert_eq!(keys(Purpose::Read), Vec::<String>::new());
     }
 
     #[test]
     fn a_partly_set_table_names_the_keys_left() {
-        let mut t = toml::Table::try_from(Config::default()).unwrap();
-        let plane = t["calibration"]["laser"]["laser_plane"].as_table_mut().unwrap();
+        let mut t = defaults();
+        let plane = t
+            .get_mut("calibration")
+            .and_then(|c| c.get_mut("laser"))
+            .and_then(|l| l.get_mut("laser_plane"))
+            .and_then(toml::Value::as_table_mut)
+            .unwrap();
         plane.remove("distance_mm");
-        let problems = unset_robot_keys(&t);
+        let problems = unset_robot_keys(&t, Purpose::Run);
         assert_eq!(problems.len(), 1, "{problems:?}");
         assert_eq!(problems[0].key, "calibration.laser.laser_plane");
         assert!(problems[0].reason.starts_with("distance_mm not set"), "{}", problems[0]);

@@ -4,6 +4,7 @@
 use super::mission::Goal;
 use crate::ipc::{GoalRequest, IPC_VERSION};
 use dsloc_hal::Pose2;
+use std::time::Instant;
 
 /// What a valid request asks of the mission.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -30,7 +31,7 @@ pub enum GoalRefused {
     #[error("x, y or yaw is not a finite number")]
     NotFinite,
     /// Farther from the robot's pose than `daemon.max_goal_distance_m`.
-    #[error("{} m away (daemon.max_goal_distance_m {} m)", Metres(*.distance_m), Metres(*.limit_m))]
+    #[error("{} m away (daemon.max_goal_distance_m {} m)", metres(*.distance_m, f64::ceil), metres(*.limit_m, f64::floor))]
     TooFar {
         /// From the robot's current pose to the goal, m.
         distance_m: f64,
@@ -38,15 +39,45 @@ pub enum GoalRefused {
     },
 }
 
-/// A distance printed short whatever its size (a refusal fits a status detail of 96 bytes).
-struct Metres(f64);
+/// A distance printed short whatever its size (a refusal fits a status detail of 96 bytes),
+/// rounded to the millimetre by `round` (up for the distance, down for the limit, so that one
+/// never reads as the other), trailing zeros left out.
+fn metres(m: f64, round: fn(f64) -> f64) -> String {
+    if m.abs() >= 1e6 {
+        return format!("{m:.2e}");
+    }
+    let text = format!("{:.3}", round(m * 1e3) / 1e3);
+    text.trim_end_matches('0').trim_end_matches('.').to_string()
+}
 
-impl std::fmt::Display for Metres {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        if self.0.abs() < 1e6 {
-            write!(f, "{:.1}", self.0)
+/// Refusals logged and noted per second at most, in a burst and on average: any process can
+/// send goals, and one sending nonsense in a loop must not flood the journal or the status.
+const REFUSALS_PER_S: f64 = 10.0;
+
+/// A token bucket over the refusals that are logged and noted.
+#[derive(Debug, Clone, Default)]
+pub struct RefusalGate {
+    /// Refusals that may still be said now, up to [`REFUSALS_PER_S`].
+    tokens: f64,
+    /// When `tokens` was last brought up to date; `None` before the first refusal.
+    at: Option<Instant>,
+    /// Refusals not said since the last one that was.
+    unsaid: u64,
+}
+
+impl RefusalGate {
+    /// Whether a refusal at `now` is said; if so, how many before it were not.
+    pub fn admit(&mut self, now: Instant) -> Option<u64> {
+        let elapsed =
+            self.at.map_or(f64::INFINITY, |t| now.saturating_duration_since(t).as_secs_f64());
+        self.tokens = (self.tokens + elapsed * REFUSALS_PER_S).min(REFUSALS_PER_S);
+        self.at = Some(now);
+        if self.tokens >= 1.0 {
+            self.tokens -= 1.0;
+            Some(std::mem::take(&mut self.unsaid))
         } else {
-            write!(f, "{:.2e}", self.0)
+            self.unsaid += 1;
+            None
         }
     }
 }
@@ -121,9 +152,14 @@ mod tests {
     fn a_goal_1e308_m_away_is_refused_and_said_short() {
         let e = check_goal_request(&go_to(1e308, 1e308), &Pose2::default(), 50.0).unwrap_err();
         assert!(matches!(e, GoalRefused::TooFar { distance_m, .. } if distance_m > 1e308));
-        assert_eq!(e.to_string(), "1.41e308 m away (daemon.max_goal_distance_m 50.0 m)");
+        assert_eq!(e.to_string(), "1.41e308 m away (daemon.max_goal_distance_m 50 m)");
         let e = check_goal_request(&go_to(3e9, 0.0), &Pose2::default(), 50.0).unwrap_err();
-        assert_eq!(e.to_string(), "3.00e9 m away (daemon.max_goal_distance_m 50.0 m)");
+        assert_eq!(e.to_string(), "3.00e9 m away (daemon.max_goal_distance_m 50 m)");
+        // Just beyond: the distance rounds up, the limit down.
+        let e = check_goal_request(&go_to(50.0001, 0.0), &Pose2::default(), 50.0).unwrap_err();
+        assert_eq!(e.to_string(), "50.001 m away (daemon.max_goal_distance_m 50 m)");
+        let e = check_goal_request(&go_to(12.3456, 0.0), &Pose2::default(), 12.3455).unwrap_err();
+        assert_eq!(e.to_string(), "12.346 m away (daemon.max_goal_distance_m 12.345 m)");
     }
 
     #[test]
@@ -141,6 +177,21 @@ mod tests {
         let mut g = go_to(1.0, 0.0);
         g.yaw_rad = f64::NAN;
         assert_eq!(check_goal_request(&g, &robot, 50.0), Err(GoalRefused::NotFinite));
+    }
+
+    #[test]
+    fn refusals_are_said_ten_a_second_and_the_rest_counted() {
+        let mut gate = RefusalGate::default();
+        let t0 = Instant::now();
+        let said: Vec<Option<u64>> = (0..25).map(|_| gate.admit(t0)).collect();
+        assert!(said[..10].iter().all(|s| *s == Some(0)), "{said:?}");
+        assert!(said[10..].iter().all(Option::is_none), "{said:?}");
+        // 0.25 s later two more may be said; the first counts the 15 it stands for.
+        let t1 = t0 + std::time::Duration::from_millis(250);
+        assert_eq!((gate.admit(t1), gate.admit(t1), gate.admit(t1)), (Some(15), Some(0), None));
+        // After a quiet second the burst is whole again.
+        let t2 = t1 + std::time::Duration::from_secs(2);
+        assert!((0..10).all(|_| gate.admit(t2).is_some()));
     }
 
     #[test]

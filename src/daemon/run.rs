@@ -2,7 +2,7 @@
 //! state beside it. The robot moves only after a trusted localization; on any error it stands.
 
 use super::capture::{Camera, CaptureThread};
-use super::goal_request::{check_goal_request, refusal_note, GoalCommand};
+use super::goal_request::RefusalGate;
 use super::localizer::{Frames, Localizer};
 use super::mission::{Goal, Mission, Next};
 use super::supervisor::{Health, Keepers, Limits};
@@ -20,6 +20,7 @@ use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 mod api;
+mod goals;
 mod motion;
 mod publish;
 
@@ -101,6 +102,8 @@ struct Daemon<'a> {
     /// [`crate::ipc::SIMULATED`] on a simulated robot, else 0: every pose, step report and
     /// status says which it is.
     simulated: u32,
+    /// Bounds the log lines and status notes of refused goals (any process can send them).
+    refusals: RefusalGate,
     step: u64,
     poses: u64,
     faults: u64,
@@ -153,6 +156,7 @@ impl<'a> Daemon<'a> {
             health: Health::new(),
             sim,
             simulated: if simulated { crate::ipc::SIMULATED } else { 0 },
+            refusals: RefusalGate::default(),
             step: 0,
             poses: 0,
             faults: 0,
@@ -173,7 +177,7 @@ impl<'a> Daemon<'a> {
     }
 
     /// Publish the current state with `detail` (a transition, or a note such as a refused goal).
-    fn publish_status(&mut self, detail: &str, observer: &mut dyn Observer) {
+    pub(super) fn publish_status(&mut self, detail: &str, observer: &mut dyn Observer) {
         let state = self.state;
         let mut s = StatusReport::new(state, self.step, clock::now().0, detail);
         s.flags = self.simulated;
@@ -205,47 +209,6 @@ impl<'a> Daemon<'a> {
             tracing::debug!("systemd notify: {e}");
         }
         observer.status(&s);
-    }
-
-    /// Goals received since the last look; a refused one is logged and noted in the status.
-    fn take_goals(&mut self, observer: &mut dyn Observer) {
-        loop {
-            let request = match self.goals_in.try_receive() {
-                Ok(Some(request)) => request,
-                Ok(None) => return,
-                Err(e) => {
-                    tracing::warn!("{e}");
-                    return;
-                }
-            };
-            let (robot, _) = self.localizer.pose();
-            let limit = self.config.daemon.max_goal_distance_m;
-            match check_goal_request(&request, &robot, limit) {
-                Ok(GoalCommand::Cancel) => {
-                    tracing::info!("goal {}: cancel every goal", request.sequence);
-                    self.mission.cancel();
-                }
-                Ok(GoalCommand::GoTo(goal)) => {
-                    tracing::info!(
-                        "goal {}: go to x {:.3} m, y {:.3} m{}",
-                        request.sequence,
-                        request.x_m,
-                        request.y_m,
-                        if request.use_yaw == 1 {
-                            format!(", yaw {:.1}°", request.yaw_rad.to_degrees())
-                        } else {
-                            String::new()
-                        }
-                    );
-                    self.mission.push(goal);
-                }
-                Err(refused) => {
-                    let detail = refusal_note(request.sequence, &refused);
-                    tracing::warn!("{detail}");
-                    self.publish_status(&detail, observer);
-                }
-            }
-        }
     }
 
     /// Capture both cameras at once; a camera that fails gives its error instead.

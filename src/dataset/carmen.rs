@@ -213,11 +213,6 @@ impl CarmenLog {
         Ok(log)
     }
 
-    /// The log's laser poses with their timestamps: the reference of a corrected log.
-    pub fn reference(&self) -> Vec<(f64, Pose2)> {
-        self.scans.iter().map(|s| (s.timestamp, s.laser_pose)).collect()
-    }
-
     /// How many scans carry odometry fields equal to their pose (to 1 µm and 1 µrad): in a
     /// corrected log both hold the corrected pose and only the ODOM lines keep the odometry.
     pub fn scans_with_pose_as_odometry(&self) -> usize {

@@ -21,7 +21,7 @@ pub use associate::{
 pub use rpe::{
     error_stats, relative_pose_error, select_pairs, ErrorStats, PairSelection, RpeReport,
 };
-pub use scans::ScanIndex;
+pub use scans::{ScanIndex, ScanIndexError};
 pub use tum::{
     format_trajectory, format_tum, parse_trajectory, parse_tum, read_trajectory, read_tum,
     write_trajectory, write_tum, StampedPose, Trajectory, TumError,

@@ -13,6 +13,41 @@
 /// The comment that starts the header line.
 pub(super) const HEADER: &str = "# dsloc-scans:";
 
+/// The keys of the header before `log=`, in the order written.
+const KEYS: [&str; 5] = ["first", "every", "count", "log_scans", "log_id"];
+
+/// Why a `# dsloc-scans:` header could not be read (the caller names the file and line).
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum ScanIndexError {
+    /// The header has no `log=`.
+    #[error("`log=` missing")]
+    NoLog,
+    /// A field is not `key=value`.
+    #[error("expected key=value, found {0:?}")]
+    NotKeyValue(String),
+    /// A key the header does not have.
+    #[error("unknown key {0:?} (expected first, every, count, log_scans, log_id and log)")]
+    UnknownKey(String),
+    /// A value is not a non-negative integer (hexadecimal for `log_id`).
+    #[error("`{key}`: expected a non-negative integer, found {value:?}")]
+    NotANumber { key: &'static str, value: String },
+    /// A key given twice.
+    #[error("`{0}` given twice")]
+    Twice(&'static str),
+    /// A key not given.
+    #[error("`{0}` missing")]
+    Missing(&'static str),
+    /// A value too large for this machine's sizes.
+    #[error("`{0}` too large")]
+    TooLarge(&'static str),
+    /// `every` is 0.
+    #[error("`every` must be at least 1")]
+    EveryZero,
+    /// The declared poses run past the log's last scan.
+    #[error("{count} poses from scan {first} every {every} go beyond the log's {log_scans} scans")]
+    BeyondTheLog { count: usize, first: usize, every: usize, log_scans: usize },
+}
+
 /// Which scans of which log the poses are (see the module docs).
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct ScanIndex {
@@ -61,52 +96,49 @@ impl ScanIndex {
         )
     }
 
-    /// Parse what follows [`HEADER`] on the line; a message on what is wrong.
-    pub fn parse(rest: &str) -> Result<ScanIndex, String> {
-        let (fields, log) = match rest.split_once("log=") {
-            Some((fields, log)) => (fields, log.trim().to_string()),
-            None => return Err("`log=` missing".into()),
-        };
+    /// Parse what follows [`HEADER`] on the line.
+    pub fn parse(rest: &str) -> Result<ScanIndex, ScanIndexError> {
+        use ScanIndexError as E;
+        let Some((fields, log)) = rest.split_once("log=") else { return Err(E::NoLog) };
         let mut values: [Option<u64>; 5] = [None; 5];
-        const KEYS: [&str; 5] = ["first", "every", "count", "log_scans", "log_id"];
         for field in fields.split_whitespace() {
-            let (key, value) = field
-                .split_once('=')
-                .ok_or_else(|| format!("expected key=value, found {field:?}"))?;
-            let k = KEYS.iter().position(|&name| name == key).ok_or_else(|| {
-                format!("unknown key {key:?} (expected {} and log)", KEYS.join(", "))
-            })?;
+            let (key, value) =
+                field.split_once('=').ok_or_else(|| E::NotKeyValue(field.to_string()))?;
+            let k = KEYS
+                .iter()
+                .position(|&name| name == key)
+                .ok_or_else(|| E::UnknownKey(key.into()))?;
             let radix = if key == "log_id" { 16 } else { 10 };
-            let v = u64::from_str_radix(value, radix).map_err(|_| {
-                format!("`{key}`: expected a non-negative integer, found {value:?}")
-            })?;
+            let v = u64::from_str_radix(value, radix)
+                .map_err(|_| E::NotANumber { key: KEYS[k], value: value.to_string() })?;
             if values[k].replace(v).is_some() {
-                return Err(format!("`{key}` given twice"));
+                return Err(E::Twice(KEYS[k]));
             }
         }
-        let get = |k: usize| values[k].ok_or_else(|| format!("`{}` missing", KEYS[k]));
-        let size =
-            |k: usize| usize::try_from(get(k)?).map_err(|_| format!("`{}` too large", KEYS[k]));
+        let get = |k: usize| values[k].ok_or(E::Missing(KEYS[k]));
+        let size = |k: usize| usize::try_from(get(k)?).map_err(|_| E::TooLarge(KEYS[k]));
         let index = ScanIndex {
             first: size(0)?,
             every: size(1)?,
             count: size(2)?,
             log_scans: size(3)?,
             log_id: get(4)?,
-            log,
+            log: log.trim().to_string(),
         };
         if index.every == 0 {
-            return Err("`every` must be at least 1".into());
+            return Err(E::EveryZero);
         }
         let last = index.count.checked_sub(1).map_or(Some(index.first), |k| {
             k.checked_mul(index.every).and_then(|d| d.checked_add(index.first))
         });
         match last {
             Some(last) if index.count == 0 || last < index.log_scans => Ok(index),
-            _ => Err(format!(
-                "{} poses from scan {} every {} go beyond the log's {} scans",
-                index.count, index.first, index.every, index.log_scans
-            )),
+            _ => Err(E::BeyondTheLog {
+                count: index.count,
+                first: index.first,
+                every: index.every,
+                log_scans: index.log_scans,
+            }),
         }
     }
 }

@@ -5,6 +5,7 @@
 //! poses are ([`ScanIndex`]).
 
 use super::scans::{ScanIndex, HEADER};
+use dsloc_hal::text::TextError;
 use dsloc_hal::Pose2;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -42,8 +43,8 @@ pub enum TumError {
         /// What the operating system said.
         source: std::io::Error,
     },
-    /// A line is not 8 finite numbers with a non-zero quaternion, or a `# dsloc-scans:`
-    /// header is malformed or repeated.
+    /// A line is not 8 finite numbers with a non-zero quaternion, is not UTF-8, or is a
+    /// malformed or repeated `# dsloc-scans:` header.
     #[error("{}:{line}: {message}", path.display())]
     Line {
         /// The file.
@@ -114,8 +115,12 @@ pub fn read_tum(path: &Path) -> Result<Vec<StampedPose>, TumError> {
 
 /// Read a TUM file with its lines and its `# dsloc-scans:` header.
 pub fn read_trajectory(path: &Path) -> Result<Trajectory, TumError> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|source| TumError::Io { path: path.into(), source })?;
+    let text = dsloc_hal::text::read_utf8(path).map_err(|e| match e {
+        TextError::Io(source) => TumError::Io { path: path.into(), source },
+        TextError::NotUtf8 { line, .. } => {
+            TumError::Line { path: path.into(), line, message: e.to_string() }
+        }
+    })?;
     parse_trajectory(&text, path)
 }
 

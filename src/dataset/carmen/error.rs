@@ -7,8 +7,8 @@ use std::path::PathBuf;
 /// Why a CARMEN log could not be read.
 #[derive(Debug, thiserror::Error)]
 pub enum CarmenError {
-    /// The file is missing, unreadable, not UTF-8, or its gzip stream is corrupt (a stream cut
-    /// short is not an error: see [`super::GzipCut`]).
+    /// The file is missing or unreadable, or its gzip stream is corrupt (a stream cut short is
+    /// not an error: see [`super::GzipCut`]).
     #[error("{}: {source}", path.display())]
     Io {
         /// The log file.
@@ -16,7 +16,7 @@ pub enum CarmenError {
         /// What the operating system (or the gzip decoder) said.
         source: std::io::Error,
     },
-    /// A message line that does not have the shape of its type.
+    /// A message line that does not have the shape of its type, or is not UTF-8.
     #[error("{}:{line}: {message}", path.display())]
     Line {
         /// The log file.

@@ -6,6 +6,7 @@
 //! checksum) is an error.
 
 use super::CarmenError;
+use dsloc_hal::text::TextError;
 use std::io::Read;
 use std::path::Path;
 
@@ -28,8 +29,12 @@ pub(super) fn read_text(path: &Path) -> Result<(String, Option<GzipCut>), Carmen
     let bytes = std::fs::read(path).map_err(io)?;
     let (text, cut) =
         if bytes.starts_with(&[0x1f, 0x8b]) { gunzip(&bytes).map_err(io)? } else { (bytes, None) };
-    let text = String::from_utf8(text)
-        .map_err(|e| io(std::io::Error::new(std::io::ErrorKind::InvalidData, e.utf8_error())))?;
+    let text = dsloc_hal::text::utf8(text).map_err(|e| match e {
+        TextError::Io(source) => io(source),
+        TextError::NotUtf8 { line, .. } => {
+            CarmenError::Line { path: path.to_path_buf(), line, message: e.to_string() }
+        }
+    })?;
     Ok((text, cut))
 }
 

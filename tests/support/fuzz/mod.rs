@@ -4,8 +4,9 @@
 //! ([`toml_keys`]). Include with `#[path = "support/fuzz/mod.rs"] mod fuzz;` (from `hal/tests`:
 //! `#[path = "../../tests/support/fuzz/mod.rs"]`).
 //!
-//! Each parser runs [`parser_cases`] cases in all (10^5, or `DSLOC_FUZZ_CASES`; `make fuzz`
-//! sets it large), split over its properties by their share:
+//! Each parser runs at least [`parser_cases`] cases in all (10^5, or `DSLOC_FUZZ_CASES`; `make
+//! fuzz` sets it large), split over its properties by their shares (which may add up to more
+//! than 1, for a property worth more cases):
 //!
 //! ```ignore
 //! proptest! {
