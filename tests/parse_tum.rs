@@ -95,12 +95,6 @@ fn pose_line() -> impl Strategy<Value = usize> {
     (0..POSES).prop_map(|k| VALID.lines[k])
 }
 
-/// The harness's bad values, and finite numbers that a unit change (m to mm) takes past f64.
-fn bad_number() -> impl Strategy<Value = String> {
-    let huge = ["1e306", "-2.5e305", "1.7976931348623157e308", "-1e308", "1.8e305"];
-    prop_oneof![4 => fuzz::bad_value(), 1 => proptest::sample::select(huge.to_vec()).prop_map(str::to_string)]
-}
-
 proptest! {
     #![proptest_config(fuzz::config("parse_tum", 0.4))]
 
@@ -108,7 +102,7 @@ proptest! {
     fn a_spoiled_field_is_refused_at_its_line(
         line in pose_line(),
         field in 0..8usize,
-        value in bad_number(),
+        value in fuzz::bad_value(),
     ) {
         let mut fields: Vec<&str> = TEXT.lines().nth(line - 1).unwrap().split(' ').collect();
         fields[field] = &value;

@@ -180,7 +180,10 @@ fn stereo(args: &StereoArgs) -> anyhow::Result<()> {
 
 /// Make the folder of the fragment `out` ready (when given), before any image is read.
 fn prepare_fragment(out: Option<&Path>) -> anyhow::Result<()> {
-    Ok(out.map(crate::output::prepare_file).transpose().map(|_| ())?)
+    if let Some(out) = out {
+        crate::output::prepare_file(out)?;
+    }
+    Ok(())
 }
 
 /// Write a configuration fragment to `out` (made ready by [`prepare_fragment`]), or print it

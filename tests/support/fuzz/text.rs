@@ -3,8 +3,9 @@
 use proptest::prelude::*;
 use proptest::sample::Index;
 
-/// Values to put where a valid one stood: wrong types, non-finite and out-of-range numbers,
-/// empty and very long text, in the spellings of TOML, YAML and CSV.
+/// Values to put where a valid one stood: wrong types, non-finite and out-of-range numbers
+/// (finite ones too that a unit change, m to mm, takes past f64), empty and very long text, in
+/// the spellings of TOML, YAML and CSV.
 pub fn bad_value() -> impl Strategy<Value = String> {
     let fixed = [
         "nan",
@@ -29,6 +30,9 @@ pub fn bad_value() -> impl Strategy<Value = String> {
         "2",
         "-1e-300",
         "1e300",
+        "1e306",
+        "-2.5e305",
+        "1.7976931348623157e308",
         "-1e300",
         "4294967295",
         "4294967296",
