@@ -17,6 +17,7 @@ pub mod fusion;
 pub mod heap;
 pub mod ipc;
 pub mod laser;
+pub mod localize;
 pub mod map;
 pub mod notify;
 pub mod output;

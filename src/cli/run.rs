@@ -219,7 +219,7 @@ fn cut(s: &str, n: usize) -> String {
 /// Returns the files written into `dir` (made by [`crate::output::prepare_folder`]).
 fn write_maps(
     dir: &std::path::Path,
-    localizer: &daemon::Localizer,
+    localizer: &crate::localize::Localizer,
     truth: &[Pose2],
 ) -> anyhow::Result<Vec<PathBuf>> {
     let panel = Panel {

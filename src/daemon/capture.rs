@@ -5,8 +5,9 @@
 use crate::ipc::{
     FramePublisher, FrameSubscriber, Ipc, IpcError, LASER_FRAME_SERVICE, STEREO_FRAME_SERVICE,
 };
+use crate::localize::FrameError;
 use crossbeam_channel::{bounded, Receiver, RecvTimeoutError, Sender};
-use dsloc_hal::{LaserFrame, LaserLineCamera, StereoCamera, StereoFrame};
+use dsloc_hal::{ErrorKind, LaserFrame, LaserLineCamera, StereoCamera, StereoFrame};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
@@ -32,26 +33,29 @@ impl Camera {
     }
 
     /// Capture and publish; the frame's sequence number.
-    fn capture_into(&mut self, publisher: &FramePublisher) -> Result<u64, String> {
-        match self {
+    fn capture_into(&mut self, publisher: &FramePublisher) -> Result<u64, FrameError> {
+        let published = match self {
             Camera::Laser(c) => {
-                let frame = c.capture().map_err(|e| e.to_string())?;
-                publisher.publish_laser(&frame).map_err(|e| e.to_string())?;
-                Ok(frame.meta.seq)
+                let frame = c.capture()?;
+                publisher.publish_laser(&frame).map(|()| frame.meta.seq)
             }
             Camera::Stereo(c) => {
-                let frame = c.capture().map_err(|e| e.to_string())?;
-                publisher.publish_stereo(&frame).map_err(|e| e.to_string())?;
-                Ok(frame.meta.seq)
+                let frame = c.capture()?;
+                publisher.publish_stereo(&frame).map(|()| frame.meta.seq)
             }
-        }
+        };
+        published.map_err(|e| self.transfer(format!("publishing the frame: {e}")))
+    }
+
+    fn transfer(&self, reason: String) -> FrameError {
+        FrameError::Transfer { camera: self.name(), reason }
     }
 }
 
 /// The answer to one request.
 struct Reply {
     request: u64,
-    result: Result<u64, String>,
+    result: Result<u64, FrameError>,
 }
 
 /// A running capture thread and the loop's subscriber to its frames.
@@ -144,28 +148,28 @@ impl CaptureThread {
         })
     }
 
+    fn transfer(&self, reason: &str) -> FrameError {
+        FrameError::Transfer { camera: self.name.clone(), reason: reason.to_string() }
+    }
+
     /// Ask for a frame (for request number `request`).
-    pub(super) fn request(&self, request: u64) -> Result<(), String> {
-        let Some(tx) = &self.requests else { return Err(format!("camera {}: stopped", self.name)) };
-        tx.try_send(request)
-            .map_err(|_| format!("camera {}: capture thread is not taking requests", self.name))
+    pub(super) fn request(&self, request: u64) -> Result<(), FrameError> {
+        let Some(tx) = &self.requests else { return Err(self.transfer("stopped")) };
+        tx.try_send(request).map_err(|_| self.transfer("capture thread is not taking requests"))
     }
 
     /// The published frame's sequence number for `request`, by `deadline`.
-    fn await_seq(&self, request: u64, deadline: Instant) -> Result<u64, String> {
+    fn await_seq(&self, request: u64, deadline: Instant) -> Result<u64, FrameError> {
         loop {
             let wait = deadline.saturating_duration_since(Instant::now());
             match self.replies.recv_timeout(wait) {
                 Ok(r) if r.request == request => return r.result,
                 Ok(_) => continue, // a late answer to an earlier request
                 Err(RecvTimeoutError::Timeout) => {
-                    return Err(format!(
-                        "camera {}: no frame within the capture timeout",
-                        self.name
-                    ))
+                    return Err(self.transfer("no frame within the capture timeout"))
                 }
                 Err(RecvTimeoutError::Disconnected) => {
-                    return Err(format!("camera {}: capture thread ended", self.name))
+                    return Err(self.transfer("capture thread ended"))
                 }
             }
         }
@@ -177,20 +181,21 @@ impl CaptureThread {
         seq: u64,
         receive: impl Fn(&FrameSubscriber) -> Result<Option<T>, crate::ipc::TransferError>,
         seq_of: impl Fn(&T) -> u64,
-    ) -> Result<T, String> {
-        while let Some(frame) = receive(&self.frames).map_err(|e| e.to_string())? {
+    ) -> Result<T, FrameError> {
+        let failed = |e: crate::ipc::TransferError| self.transfer(&format!("frame service: {e}"));
+        while let Some(frame) = receive(&self.frames).map_err(failed)? {
             if seq_of(&frame) == seq {
                 return Ok(frame);
             }
         }
-        Err(format!("camera {}: frame {seq} was published but not received", self.name))
+        Err(self.transfer(&format!("frame {seq} was published but not received")))
     }
 
     pub(super) fn laser_frame(
         &self,
         request: u64,
         deadline: Instant,
-    ) -> Result<LaserFrame, String> {
+    ) -> Result<LaserFrame, FrameError> {
         let seq = self.await_seq(request, deadline)?;
         self.take(seq, FrameSubscriber::try_receive_laser, |f: &LaserFrame| f.meta.seq)
     }
@@ -199,7 +204,7 @@ impl CaptureThread {
         &self,
         request: u64,
         deadline: Instant,
-    ) -> Result<StereoFrame, String> {
+    ) -> Result<StereoFrame, FrameError> {
         let seq = self.await_seq(request, deadline)?;
         self.take(seq, FrameSubscriber::try_receive_stereo, |f: &StereoFrame| f.meta.seq)
     }
@@ -226,16 +231,61 @@ fn serve(
         let mut result = camera.capture_into(publisher);
         let mut attempt = 0;
         while let Err(e) = &result {
-            if attempt >= retries {
-                break;
-            }
+            let Some(pause) = retry_after(e, attempt).filter(|_| attempt < retries) else { break };
             attempt += 1;
             tracing::warn!(camera = %camera.name(), attempt, "capture failed, retrying: {e}");
-            std::thread::sleep(Duration::from_millis(20));
+            std::thread::sleep(pause);
             result = camera.capture_into(publisher);
         }
         if replies.send(Reply { request, result }).is_err() {
             return;
         }
+    }
+}
+
+/// How long to wait before capturing again after `error` (the `attempt`-th retry from 0), or
+/// `None` when retrying cannot help: a missing device, a refused permission or a format the
+/// device cannot give stay so until someone acts (the step goes on without the camera).
+pub(super) fn retry_after(error: &FrameError, attempt: u32) -> Option<Duration> {
+    let FrameError::Camera(e) = error else { return Some(Duration::from_millis(20)) };
+    match e.kind() {
+        ErrorKind::NotFound
+        | ErrorKind::PermissionDenied
+        | ErrorKind::Unsupported
+        | ErrorKind::Rejected
+        | ErrorKind::Interrupted => None,
+        // The driver reopens a device that went away; give it time, doubling.
+        ErrorKind::Disconnected => Some(Duration::from_millis(100 << attempt.min(4))),
+        _ => Some(Duration::from_millis(20)),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use dsloc_hal::CameraError;
+
+    fn camera(e: CameraError) -> FrameError {
+        FrameError::Camera(e)
+    }
+
+    #[test]
+    fn a_permission_or_a_missing_device_is_not_retried() {
+        let denied = camera(CameraError::PermissionDenied { device: "/dev/video0".into() });
+        assert_eq!(retry_after(&denied, 0), None);
+        let gone = CameraError::NotFound { device: "/dev/video0".into(), reason: "no".into() };
+        assert_eq!(retry_after(&camera(gone), 0), None);
+    }
+
+    #[test]
+    fn a_timeout_is_retried_at_once_and_a_disconnect_with_backoff() {
+        let slow = camera(CameraError::Timeout { device: "/dev/video0".into(), timeout_ms: 5 });
+        assert_eq!(retry_after(&slow, 3), Some(Duration::from_millis(20)));
+        let away =
+            CameraError::Disconnected { device: "/dev/video0".into(), reason: "EIO".into() };
+        let away = camera(away);
+        assert_eq!(retry_after(&away, 0), Some(Duration::from_millis(100)));
+        assert_eq!(retry_after(&away, 2), Some(Duration::from_millis(400)));
+        assert_eq!(retry_after(&away, 9), Some(Duration::from_millis(1600)));
     }
 }

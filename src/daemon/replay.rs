@@ -2,7 +2,7 @@
 //! localizer sees the same frames and odometry in the same order, so with the same
 //! configuration it gives the same poses, bit for bit; the replay checks that it does.
 
-use super::localizer::{Frames, Localized, Localizer};
+use crate::localize::{FrameError, Frames, Localized, Localizer};
 use crate::config::Config;
 use crate::record::{RecordError, Recorded, Recording};
 use crate::vision::CalibrationError;
@@ -117,9 +117,10 @@ pub fn replay(
                     reason: "step report without a step number".into(),
                 })?;
                 let missing = |key: &str, what: &str| {
-                    value[key]
-                        .as_str()
-                        .map_or_else(|| format!("no {what} in the recording"), str::to_string)
+                    let said = value[key].as_str();
+                    FrameError::NotRecorded(
+                        said.map_or_else(|| format!("no {what} in the recording"), str::to_string),
+                    )
                 };
                 let frames = Frames {
                     laser: laser.take().ok_or_else(|| missing("laser_frame_error", "laser frame")),

@@ -1,6 +1,6 @@
 //! What one step publishes: the pose, the step report and the recording's copy of both.
 
-use super::localizer::Localized;
+use crate::localize::Localized;
 use crate::fusion::Gated;
 use crate::ipc::{text, PoseStamped, SensorReport, StepReport};
 use crate::laser::LaserEvidence;

@@ -3,7 +3,7 @@
 
 use super::capture::{Camera, CaptureThread};
 use super::goal_request::RefusalGate;
-use super::localizer::{Frames, Localizer};
+use crate::localize::{Frames, Localizer};
 use super::mission::{Goal, Mission, Next};
 use super::supervisor::{Health, Keepers, Limits};
 use crate::config::{Backend, Config};
@@ -211,8 +211,9 @@ impl<'a> Daemon<'a> {
         observer.status(&s);
     }
 
-    /// Capture both cameras at once; a camera that fails gives its error instead.
-    fn capture(&mut self) -> Frames {
+    /// Capture both cameras at once; a camera that fails gives its error instead, and the
+    /// status says so (a device that retrying cannot help stays faulted until someone acts).
+    fn capture(&mut self, observer: &mut dyn Observer) -> Frames {
         self.requests += 1;
         let request = self.requests;
         let deadline =
@@ -221,9 +222,16 @@ impl<'a> Daemon<'a> {
         let stereo_asked = self.stereo.request(request);
         let laser = laser_asked.and_then(|()| self.laser.laser_frame(request, deadline));
         let stereo = stereo_asked.and_then(|()| self.stereo.stereo_frame(request, deadline));
+        let mut notes = Vec::new();
         for e in [laser.as_ref().err(), stereo.as_ref().err()].into_iter().flatten() {
             self.faults += 1;
-            tracing::warn!("{e}; this step goes on without it (U = 1)");
+            let lasting = super::capture::retry_after(e, 0).is_none();
+            let needs = if lasting { " (retrying cannot help: check the device)" } else { "" };
+            tracing::warn!("{e}{needs}; this step goes on without it (U = 1)");
+            notes.push(format!("{e}{needs}"));
+        }
+        if !notes.is_empty() {
+            self.publish_status(&notes.join("; "), observer);
         }
         Frames { laser, stereo }
     }
@@ -242,7 +250,7 @@ impl<'a> Daemon<'a> {
             self.take_goals(observer);
             self.enter(DaemonState::Capture, "", observer);
             let t0 = Instant::now();
-            let frames = self.capture();
+            let frames = self.capture(observer);
             let capture_time = t0.elapsed();
             self.enter(DaemonState::Localize, "", observer);
             let localized = self.localizer.localize(&frames);

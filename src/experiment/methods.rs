@@ -5,7 +5,7 @@
 //! an estimate leaves the robot on its odometry.
 
 use super::walk::{Reading, StepRecord};
-use crate::daemon::gated_evidence;
+use crate::localize::gated_evidence;
 use crate::fusion::{fuse, FusedEstimate, FusionParams, MoveKind};
 use crate::safety::{trusted, Refusal, SafetyParams};
 use dsloc_hal::Pose2;

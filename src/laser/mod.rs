@@ -10,7 +10,9 @@ pub mod triangulate;
 pub mod tricp;
 pub mod uncertainty;
 
-pub use step::{laser_step, LaserEvidence, LaserFailure};
+pub use step::{
+    laser_step, laser_step_on_share, profile_window, window_len, LaserEvidence, LaserFailure,
+};
 
 use serde::{Deserialize, Serialize};
 

@@ -44,6 +44,20 @@ pub fn laser_step(
     guess: Pose2,
     params: &LaserParams,
 ) -> (Option<Profile>, LaserEvidence) {
+    laser_step_on_share(previous, frame, calib, guess, params, 1.0)
+}
+
+/// [`laser_step`] matching only the middle `share` (0, 1] of the current profile against the
+/// previous one: less overlap, as the overlap experiment (Fig. 5) and the U tables' bins
+/// need. The returned profile is the whole one.
+pub fn laser_step_on_share(
+    previous: Option<&ModelTree>,
+    frame: &LaserFrame,
+    calib: &LaserCameraCalibration,
+    guess: Pose2,
+    params: &LaserParams,
+    share: f64,
+) -> (Option<Profile>, LaserEvidence) {
     let no_evidence = params.uncertainty.no_evidence;
     let profile = match profile_from_frame(
         frame,
@@ -60,11 +74,45 @@ pub fn laser_step(
     };
     let estimate = match previous {
         None => Err(LaserFailure::NoModel),
-        Some(model) => trimmed_icp(model, &profile, guess, &params.tricp).map_err(Into::into),
+        Some(model) if share >= 1.0 => {
+            trimmed_icp(model, &profile, guess, &params.tricp).map_err(Into::into)
+        }
+        Some(model) => {
+            let window = profile_window(&profile, share);
+            trimmed_icp(model, &window, guess, &params.tricp).map_err(Into::into)
+        }
     };
     let uncertainty = match &estimate {
         Ok(est) => icp_uncertainty(&params.uncertainty, est),
         Err(_) => no_evidence,
     };
     (Some(profile), LaserEvidence { estimate, uncertainty })
+}
+
+/// The middle `share` of `profile`'s points, with the corners seen in that window only.
+pub fn profile_window(profile: &Profile, share: f64) -> Profile {
+    let n = profile.points.len();
+    if n == 0 {
+        return profile.clone();
+    }
+    let keep = window_len(n, share);
+    let from = (n - keep) / 2;
+    let mut out = profile.clone();
+    out.points = profile.points[from..from + keep].to_vec();
+    // Segments index the full profile; a window has none of its own.
+    out.segments.clear();
+    let bearing = |z: f64, y: f64| y.atan2(z);
+    let (lo, hi) = (&out.points[0], &out.points[keep - 1]);
+    let (b0, b1) = (bearing(lo.z_mm, lo.y_mm), bearing(hi.z_mm, hi.y_mm));
+    let (bmin, bmax) = (b0.min(b1), b0.max(b1));
+    out.corners.retain(|c| (bmin..=bmax).contains(&bearing(c.z_mm, c.y_mm)));
+    out
+}
+
+/// Points of a window of `share` on a profile of `n` points.
+pub fn window_len(n: usize, share: f64) -> usize {
+    if share >= 1.0 {
+        return n;
+    }
+    ((n as f64 * share) as usize).clamp(1, n.max(1))
 }

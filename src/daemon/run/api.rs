@@ -2,7 +2,7 @@
 //! it failed.
 
 use crate::daemon::capture::CaptureStartError;
-use crate::daemon::localizer::{Localized, Localizer};
+use crate::localize::{Localized, Localizer};
 use crate::devices::OpenError;
 use crate::ipc::{IpcError, StatusReport, StepReport};
 use crate::notify::Notifier;
