@@ -9,7 +9,7 @@
 
 use dsloc::config::Config;
 use dsloc::experiment::features::texture_sweep;
-use dsloc::experiment::methods::{Method, MethodParams};
+use dsloc::experiment::methods::Method;
 use dsloc::experiment::overlap::overlap_sweep;
 use dsloc::experiment::route::{motion_of, parse_route, LAB_ROUTE};
 use dsloc::experiment::sweep::{SummaryRow, SWEEP_COLUMNS};
@@ -202,8 +202,7 @@ fn on_many_trials_both_sensors_beat_the_paper_and_the_fusion_beats_each_sensor()
     // Six trials a level, seeds of their own (not those the models were fitted on).
     let seeds: Vec<u64> = (40..46).collect();
     let methods = [Method::Tricp, Method::Sift, Method::Fusion];
-    let estimation = MethodParams { fusion: config.fusion.clone(), safety: config.safety.clone() };
-    let sweep = texture_sweep(&world, &template, &estimation, &TEXTURES, &seeds, &methods).unwrap();
+    let sweep = texture_sweep(&world, &template, &TEXTURES, &seeds, &methods).unwrap();
     print!("{}", sweep.summary_table().text());
     let summary = sweep.summary();
     let get = |level: f64, m: Method| -> &SummaryRow {
@@ -293,12 +292,11 @@ fn at_medium_overlap_the_odometry_outvotes_a_confident_wrong_match() {
     let template = WalkParams::from_config(&config, moves);
     let seeds: Vec<u64> = (40..46).collect();
     let shares = [0.7, 0.5];
-    let estimation = MethodParams { fusion: config.fusion.clone(), safety: config.safety.clone() };
-    assert!(estimation.fusion.disagreement_sigmas > 0.0, "the arbitration is on by default");
-    let mut off = estimation.clone();
-    off.fusion.disagreement_sigmas = 0.0;
-    for (params, arbitrated) in [(&estimation, true), (&off, false)] {
-        let sweep = overlap_sweep(&world, &template, params, &shares, &seeds).unwrap();
+    assert!(template.localizer.fusion.disagreement_sigmas > 0.0, "the arbitration is on by default");
+    let mut off = template.clone();
+    off.localizer.fusion.disagreement_sigmas = 0.0;
+    for (params, arbitrated) in [(&template, true), (&off, false)] {
+        let sweep = overlap_sweep(&world, params, &shares, &seeds).unwrap();
         let summary = sweep.summary();
         for share in shares {
             let get =

@@ -36,7 +36,8 @@
 
 use dsloc::experiment::stats::{fit_sensor_model, step_error as error, SigmaFloors};
 use dsloc::experiment::world::WorldText;
-use dsloc::experiment::{walk as walk_route, Reading, WalkParams};
+use dsloc::experiment::methods::Method as Sensor;
+use dsloc::experiment::{walk as walk_route, Reading, Run, WalkParams};
 use dsloc::fusion::{
     fuse, ErrorModel, Evidence, FusionMode, FusionParams, MoveKind, SensorModel, Source,
 };
@@ -74,20 +75,25 @@ struct Step {
 /// by the laser (and, with `narrow`, again with the current profile cut to its middle) and
 /// by the stereo camera.
 fn walk(world: &World, seed: u64, narrow: bool) -> Vec<Step> {
+    // Each sensor's own readings: a localizer per sensor, the cut profile's beside it.
+    let mut runs = vec![Run::whole(Sensor::Tricp), Run::whole(Sensor::Sift)];
+    if narrow {
+        runs.push(Run { method: Sensor::Tricp, profile_share: NARROW_SHARE });
+    }
     let params = WalkParams {
         moves: ROUTE.into_iter().map(motion_of).collect(),
         seed,
-        laser_shares: if narrow { vec![NARROW_SHARE] } else { Vec::new() },
+        runs: runs.clone(),
         ..WalkParams::default()
     };
     let walked = walk_route(world, &params).unwrap();
     let step = |r: dsloc::experiment::StepRecord| Step {
         truth: r.truth,
         guess: r.guess,
-        laser: r.laser.and_then(|l| l.reading),
-        narrow: r.windows.first().and_then(|l| l.reading),
-        vision: r.vision.and_then(|v| v.reading),
-        inliers: r.vision.map_or(0, |v| v.inliers),
+        laser: r.laser_at(&runs, 1.0).and_then(|l| l.reading),
+        narrow: r.laser_at(&runs, NARROW_SHARE).and_then(|l| l.reading),
+        vision: r.vision().and_then(|v| v.reading),
+        inliers: r.vision().map_or(0, |v| v.inliers),
     };
     walked.steps.into_iter().map(step).collect()
 }

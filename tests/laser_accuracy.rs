@@ -6,7 +6,7 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // tests fail by panicking
 
-use dsloc::experiment::walk::profile_window;
+use dsloc::laser::profile_window;
 use dsloc::laser::profile::profile_from_frame;
 use dsloc::laser::tricp::{trimmed_icp, ModelTree};
 use dsloc::laser::uncertainty::icp_uncertainty;

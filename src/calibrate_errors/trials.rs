@@ -7,7 +7,9 @@
 use super::{CalibrateError, LaserSample, Samples, VisionSample};
 use crate::experiment::runner::run_parallel;
 use crate::experiment::stats::step_error;
-use crate::experiment::walk::{walk, LaserOutcome, StepRecord, WalkParams};
+use crate::experiment::methods::Method;
+use crate::experiment::walk::{walk, Run, StepRecord, WalkParams};
+use crate::experiment::LaserOutcome;
 use crate::experiment::world::WorldText;
 use crate::fusion::{gate, FusionParams, MoveKind};
 use dsloc_hal::Pose2;
@@ -69,21 +71,19 @@ pub fn trial_samples(plan: &TrialPlan) -> Result<Samples, CalibrateError> {
             std::iter::once(None).chain(textures).map(move |texture| Job { seed, texture })
         })
         .collect();
+    // The nominal walk: TrICP on the whole profile, then on each cut, and SIFT; a thinned
+    // texture: SIFT only.
+    let shares = std::iter::once(1.0).chain(plan.profile_shares.iter().copied());
+    let mut nominal_runs: Vec<Run> =
+        shares.map(|profile_share| Run { method: Method::Tricp, profile_share }).collect();
+    nominal_runs.push(Run::whole(Method::Sift));
+    let thinned_runs = vec![Run::whole(Method::Sift)];
     let walks = run_parallel(&jobs, |job| {
-        let (world, params) = match job.texture {
-            None => (
-                &plan.world.world,
-                WalkParams {
-                    seed: job.seed,
-                    laser_shares: plan.profile_shares.clone(),
-                    ..plan.walk.clone()
-                },
-            ),
-            Some(t) => {
-                (&thinned[t], WalkParams { seed: job.seed, use_laser: false, ..plan.walk.clone() })
-            }
+        let (world, runs) = match job.texture {
+            None => (&plan.world.world, nominal_runs.clone()),
+            Some(t) => (&thinned[t], thinned_runs.clone()),
         };
-        walk(world, &WalkParams { use_vision: true, keep_maps: false, ..params })
+        walk(world, &WalkParams { seed: job.seed, runs, keep_maps: false, ..plan.walk.clone() })
     })?;
     let mut samples = Samples::default();
     for (job, w) in jobs.iter().zip(&walks) {
@@ -124,13 +124,14 @@ fn add_step(samples: &mut Samples, step: &StepRecord, nominal: bool, fusion: &Fu
             kind,
         })
     };
-    if let Some(laser) = &step.laser {
+    let mut lasers = step.runs.iter().filter_map(|r| r.laser.as_ref());
+    if let Some(laser) = lasers.next() {
         samples.laser_moves += usize::from(nominal);
         samples.laser.extend(laser_sample(laser, nominal));
         // The cuts are a varied condition: Table 1's data, not the model's.
-        samples.laser.extend(step.windows.iter().filter_map(|w| laser_sample(w, false)));
+        samples.laser.extend(lasers.filter_map(|w| laser_sample(w, false)));
     }
-    if let Some(vision) = &step.vision {
+    if let Some(vision) = &step.vision() {
         samples.vision_moves += usize::from(nominal);
         samples.vision.extend(vision.reading.map(|r| VisionSample {
             error: step_error(&r.motion, &step.truth),

@@ -5,14 +5,11 @@
 
 use crate::config::{Backend, Config};
 use crate::devices;
-use crate::experiment::methods::MethodParams;
+use crate::experiment::methods::Method;
 use crate::experiment::route::{parse_route, LAB_ROUTE};
-use crate::experiment::route_maps::{FusedStep, MoveSeen, RouteMaps};
-use crate::experiment::Reading;
+use crate::experiment::route_maps::RouteMaps;
 use crate::fusion::axis_difference;
-use crate::laser::laser_step;
-use crate::laser::tricp::ModelTree;
-use crate::vision::{vision_step, Rectifier};
+use crate::localize::{FrameError, Frames, LocalizeOptions, Localized, Localizer, LocalizerParams};
 use anyhow::{bail, Context};
 use dsloc_hal::{LaserLineCamera, Move, Pose2, StereoCamera, WheelController};
 use std::path::PathBuf;
@@ -34,6 +31,10 @@ pub(super) struct RouteArgs {
     maps: PathBuf,
 }
 
+/// The localizers of the route: the robot's (fusion), and each sensor alone, as the daemon
+/// runs them (each against its last accepted step).
+const METHODS: [Method; 3] = [Method::Fusion, Method::Tricp, Method::Sift];
+
 pub(super) fn run(args: &RouteArgs) -> anyhow::Result<()> {
     let moves = parse_route(&args.moves)?;
     if !(args.speedup.is_finite() && args.speedup > 0.0) {
@@ -46,92 +47,77 @@ pub(super) fn run(args: &RouteArgs) -> anyhow::Result<()> {
     config.sim.base.time_scale /= args.speedup;
     // Before the simulator starts: a folder that cannot take the maps costs nothing.
     crate::output::prepare_folder(&args.maps)?;
+    let mut localizers = METHODS
+        .iter()
+        .map(|m| {
+            let options = LocalizeOptions { sensors: m.sensors(), ..LocalizeOptions::default() };
+            Localizer::with_params(LocalizerParams { options, ..LocalizerParams::from_config(&config) })
+        })
+        .collect::<Result<Vec<_>, _>>()
+        .context("calibration.stereo")?;
     let mut d = devices::open(&config)?;
     let truth = d.sim.as_ref().map(|s| s.truth.clone()).context("the simulator is not running")?;
-    let (calib, params) = (&config.calibration.laser, &config.laser);
-    let rectifier = Rectifier::new(&config.calibration.stereo, &config.vision.rectify)
-        .context("calibration.stereo")?;
-
-    let frame = d.laser.capture()?;
-    let (mut model_profile, _) = laser_step(None, &frame, calib, Pose2::default(), params);
-    let pair = d.stereo.capture()?;
-    let (mut model_view, _) =
-        vision_step(None, &pair, &rectifier, Pose2::default(), &config.vision);
-    let estimation = MethodParams { fusion: config.fusion.clone(), safety: config.safety.clone() };
-    let mut maps = RouteMaps::new(Pose2::default(), truth.get(), &config.map);
-    maps.start(model_profile.as_ref(), model_view.as_ref());
+    let first = Frames {
+        laser: d.laser.capture().map_err(FrameError::from),
+        stereo: d.stereo.capture().map_err(FrameError::from),
+    };
+    for l in &mut localizers {
+        l.localize(&first);
+    }
+    let mut true_poses = vec![truth.get()];
     println!(
         "step | move  | odometry Tz mm θ° | TrICP Tz mm θ°    error mm °     U    | SIFT Tz mm θ°     error mm °     inl   U   | fusion Tz mm θ°   error mm °"
     );
-    let mut laser_errors = Errors::default();
-    let mut vision_errors = Errors::default();
-    let mut fused_errors = Errors::default();
+    let mut errors = [Errors::default(), Errors::default(), Errors::default()];
     for (k, mv) in moves.iter().enumerate() {
         let before = truth.get();
         let odo = d.wheel.execute(*mv, Duration::from_secs(30))?;
         let moved = before.between(&truth.get());
-        let guess = Pose2::new(odo.dz_mm, odo.dy_mm, odo.dtheta_rad);
-        let frame = d.laser.capture()?;
-        let pair = d.stereo.capture()?;
-        let model = match &model_profile {
-            Some(p) => ModelTree::from_profile(p, &params.tricp).ok(),
-            None => None,
+        true_poses.push(truth.get());
+        let frames = Frames {
+            laser: d.laser.capture().map_err(FrameError::from),
+            stereo: d.stereo.capture().map_err(FrameError::from),
         };
-        let (profile, laser) = laser_step(model.as_ref(), &frame, calib, guess, params);
-        let (view, vision) =
-            vision_step(model_view.as_ref(), &pair, &rectifier, guess, &config.vision);
+        let mut cells = Vec::new();
+        for (l, e) in localizers.iter_mut().zip(&mut errors) {
+            let believed = l.dead_reckoning();
+            l.moved(&odo);
+            let localized = l.localize(&frames);
+            let step = believed.between(&l.dead_reckoning());
+            cells.push((localized, step, e));
+        }
+        let [(fused, fused_step, fused_errors), (laser, _, laser_errors), (vision, _, vision_errors)] =
+            &mut cells[..]
+        else {
+            continue;
+        };
         let label = match mv {
             Move::Translate { mm } => format!("T{mm:.0}"),
             Move::Rotate { rad } => format!("R{:.0}", rad.to_degrees()),
         };
-        let laser_cell = match &laser.estimate {
-            Ok(est) => {
-                let flag = if est.degeneracy.is_degenerate() { "!" } else { " " };
-                let cell = laser_errors.cell(&est.motion, &moved);
-                format!("{cell}{flag} {:.2}", laser.uncertainty)
-            }
-            Err(e) => format!("{:<38}", short(&e.to_string())),
-        };
-        let vision_cell = match &vision.estimate {
-            Ok(est) => {
-                let cell = vision_errors.cell(&est.motion, &moved);
-                format!("{cell} {:>4} {:.2}", est.inliers, vision.uncertainty)
-            }
-            Err(e) => format!("{:<42}", short(&e.to_string())),
-        };
-        let seen = MoveSeen {
-            odometry: guess,
-            truth: truth.get(),
-            laser: laser
-                .estimate
-                .as_ref()
-                .ok()
-                .map(|e| Reading { motion: e.motion, uncertainty: laser.uncertainty }),
-            vision: vision
-                .estimate
-                .as_ref()
-                .ok()
-                .map(|e| Reading { motion: e.motion, uncertainty: vision.uncertainty }),
-            profile: profile.as_ref(),
-            view: view.as_ref(),
-        };
-        let fused = maps.step(&seen, &estimation);
-        let fused_cell = match fused {
-            FusedStep::Fused(m) => fused_errors.cell(&m, &moved),
-            FusedStep::Failed(why) => short(&why),
+        let laser_cell = sensor_cell(laser, laser_errors, &moved, |l| {
+            let est = l.laser.estimate.as_ref().map_err(ToString::to_string)?;
+            let flag = if est.degeneracy.is_degenerate() { "!" } else { " " };
+            Ok((est.motion, format!("{flag} {:.2}", l.laser.uncertainty)))
+        });
+        let vision_cell = sensor_cell(vision, vision_errors, &moved, |l| {
+            let est = l.vision.estimate.as_ref().map_err(ToString::to_string)?;
+            Ok((est.motion, format!(" {:>4} {:.2}", est.inliers, l.vision.uncertainty)))
+        });
+        let fused_cell = match &fused.accepted {
+            Ok(()) => fused_errors.cell(fused_step, &moved),
+            Err(why) => short(&why.to_string()),
         };
         println!(
             "{k:>4} | {label:<5} | {:>7.1} {:>7.2}  | {laser_cell} | {vision_cell} | {fused_cell}",
             odo.dz_mm,
             odo.dtheta_rad.to_degrees(),
         );
-        // A failed frame leaves no model: the next move's odometry would not span two moves.
-        model_profile = profile;
-        model_view = view;
     }
-    laser_errors.summary("TrICP", moves.len());
-    vision_errors.summary("SIFT", moves.len());
-    fused_errors.summary("fusion", moves.len());
+    for (m, e) in METHODS.iter().zip(&errors) {
+        e.summary(m.title(), moves.len());
+    }
+    let maps = RouteMaps::new(METHODS.into_iter().zip(localizers).collect(), true_poses);
     for d in maps.drift() {
         let (name, mm, deg) = (d.method.title(), d.position_mm, d.heading_deg);
         println!("drift at the end, {name}: {mm:.1} mm, {deg:.2}°");
@@ -146,6 +132,21 @@ pub(super) fn run(args: &RouteArgs) -> anyhow::Result<()> {
     );
     super::wrote::folder(&args.maps, &files, &super::wrote::count(files.len(), "file"));
     Ok(())
+}
+
+/// A sensor-only localizer's estimate of the move against the truth (with its flags and U),
+/// or why the sensor has none, or why the localizer refused it.
+fn sensor_cell(
+    localized: &Localized,
+    errors: &mut Errors,
+    truth: &Pose2,
+    estimate: impl Fn(&Localized) -> Result<(Pose2, String), String>,
+) -> String {
+    match (estimate(localized), &localized.accepted) {
+        (Ok((motion, tail)), Ok(())) => format!("{}{tail}", errors.cell(&motion, truth)),
+        (Ok(_), Err(why)) => format!("{:<38}", short(&why.to_string())),
+        (Err(why), _) => format!("{:<38}", short(&why)),
+    }
 }
 
 /// Estimates against the ground truth, summed for the summary line.

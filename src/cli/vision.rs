@@ -4,9 +4,11 @@
 use crate::config::Config;
 use crate::dataset::EurocStereo;
 use crate::stats::{median, quantile};
-use crate::vision::{vision_step, Rectifier, StereoView, VisionParams};
+use crate::localize::{
+    FrameError, Frames, LocalizeOptions, Localizer, LocalizerParams, Reference, Sensors,
+};
+use crate::vision::VisionParams;
 use anyhow::Context;
-use dsloc_hal::Pose2;
 use std::path::PathBuf;
 use std::time::Duration;
 
@@ -46,17 +48,28 @@ fn ms(d: Duration) -> f64 {
 }
 
 pub(super) fn run(args: &EurocArgs) -> anyhow::Result<()> {
-    let mut params = match &args.config {
-        Some(path) => Config::load(path)?.vision,
-        None => VisionParams::default(),
+    let config = match &args.config {
+        Some(path) => Config::load(path)?,
+        None => Config { vision: VisionParams::default(), ..Config::default() },
     };
+    let mut params = LocalizerParams::from_config(&config);
     if let Some(n) = args.max_features {
-        params.sift.max_features = n;
+        params.vision.sift.max_features = n;
     }
     let data = EurocStereo::open(&args.dir)?;
-    let rectifier = Rectifier::new(&data.calibration, &params.rectify)
-        .with_context(|| format!("{}: the cameras' calibration", data.root.display()))?;
-    let rig = rectifier.rig();
+    // The vision path as the robot runs it, each pair against the one before.
+    params.stereo_calibration = data.calibration;
+    params.options = LocalizeOptions {
+        sensors: Sensors::VisionOnly,
+        reference: Reference::PreviousFrame,
+        ..LocalizeOptions::default()
+    };
+    let localizer = |p: &LocalizerParams| {
+        Localizer::with_params(p.clone())
+            .with_context(|| format!("{}: the cameras' calibration", data.root.display()))
+    };
+    let probe = localizer(&params)?;
+    let rig = probe.rectifier().rig();
     println!(
         "{}: {} pairs; rectified: f {:.1} px, baseline {:.2} mm, {}x{}",
         data.root.display(),
@@ -70,30 +83,30 @@ pub(super) fn run(args: &EurocArgs) -> anyhow::Result<()> {
     let mut times = Times::default();
     let (mut t_err, mut r_err, mut dv_all, mut landmarks) = (vec![], vec![], vec![], vec![]);
     for run in 0..args.repeat.max(1) {
-        let mut previous: Option<StereoView> = None;
+        let mut localizer = localizer(&params)?;
         for index in 0..data.pairs.len() {
-            let frame = data.load_pair(index)?;
-            let (view, evidence) =
-                vision_step(previous.as_ref(), &frame, &rectifier, Pose2::default(), &params);
-            let Some(v) = &view else {
+            let stereo = data.load_pair(index)?;
+            let started = localizer.started();
+            let frames = Frames { laser: Err(FrameError::NotUsed), stereo: Ok(stereo) };
+            let evidence = localizer.localize(&frames).vision;
+            // With the frame-to-frame reference the step's view is the next one's model.
+            let Some(v) = localizer.view() else {
                 println!(
                     "{index:>4}  no view: {}",
                     evidence.estimate.err().map_or(String::new(), |e| e.to_string())
                 );
-                previous = None;
                 continue;
             };
             times.features.push(ms(v.timing.features));
             times.stereo.push(ms(v.timing.stereo));
             times.keypoints.push((v.left_features + v.right_features) as f64 / 2.0);
             let mut total = v.timing.features + v.timing.stereo;
-            if previous.is_some() {
+            if started {
                 times.motion.push(ms(evidence.motion_time));
                 total += evidence.motion_time;
             }
             times.total.push(ms(total));
             if run > 0 {
-                previous = view;
                 continue;
             }
             let dv: Vec<f64> =
@@ -125,7 +138,6 @@ pub(super) fn run(args: &EurocArgs) -> anyhow::Result<()> {
                 }
                 Err(e) => println!("{head}  {e}"),
             }
-            previous = view;
         }
     }
     println!(

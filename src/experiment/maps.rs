@@ -1,14 +1,14 @@
 //! Fig. 9: a route through the world, the laser and SIFT feature maps built with the fusion,
 //! TrICP only and SIFT only, each trial's drift at the end, and the first trial's maps.
 
-use super::methods::{estimate, Method, MethodParams};
-use super::route_maps::{MoveSeen, RouteMaps};
+use super::methods::Method;
+use super::route_maps::RouteMaps;
 use super::runner::run_parallel;
 use super::stats::{step_error, MeanSd};
 use super::table::{cell, Table};
-use super::walk::{walk, Walk, WalkParams};
+use super::walk::{walk, Run, Walk, WalkParams};
 use super::ExperimentError;
-use crate::map::MapParams;
+use crate::localize::Reference;
 use dsloc_hal::sim::world::World;
 use dsloc_hal::Pose2;
 use std::path::Path;
@@ -42,30 +42,39 @@ pub const MAP_COLUMNS: [&str; 9] = [
     "end_heading_error_deg",
 ];
 
-/// Walk the route once per seed; draw the first trial's maps into `picture`.
+/// The methods of the maps, in the picture's order.
+const METHODS: [Method; 3] = [Method::Fusion, Method::Tricp, Method::Sift];
+
+/// Walk the route once per seed with the robot's reference (each method matched against its
+/// last accepted step, as the daemon runs); draw the first trial's maps into `picture`.
 pub fn map_trials(
     world: &World,
     template: &WalkParams,
-    estimation: &MethodParams,
-    map: &MapParams,
     seeds: &[u64],
     picture: &Path,
 ) -> Result<Vec<MapTrial>, ExperimentError> {
     let jobs: Vec<(usize, u64)> = seeds.iter().copied().enumerate().collect();
+    let runs: Vec<Run> = METHODS.into_iter().map(Run::whole).collect();
     let per_trial = run_parallel(&jobs, |&(trial, seed)| {
-        let keep_maps = trial == 0;
-        let params =
-            WalkParams { seed, keep_maps, use_laser: true, use_vision: true, ..template.clone() };
+        let params = WalkParams {
+            seed,
+            keep_maps: true,
+            reference: Reference::LastAccepted,
+            runs: runs.clone(),
+            ..template.clone()
+        };
         let walked = walk(world, &params)?;
-        let maps = route_maps(&walked, template.start, estimation, map);
-        if keep_maps {
+        let trials: Vec<MapTrial> =
+            METHODS.iter().enumerate().map(|(k, &m)| method_trial(m, k, &walked)).collect();
+        let maps = route_maps(walked, template.start);
+        if trial == 0 {
             maps.picture(picture)?;
         }
         Ok(maps
             .drift()
             .into_iter()
-            .map(|d| {
-                let mut t = method_trial(d.method, &walked, estimation);
+            .zip(trials)
+            .map(|(d, mut t)| {
                 (t.trial, t.seed) = (trial, seed);
                 (t.end_position_mm, t.end_heading_deg) = (d.position_mm, d.heading_deg);
                 t
@@ -75,41 +84,26 @@ pub fn map_trials(
     Ok(per_trial.into_iter().flatten().collect())
 }
 
-/// The maps of one walk.
-fn route_maps(
-    walked: &Walk,
-    start: Pose2,
-    estimation: &MethodParams,
-    map: &MapParams,
-) -> RouteMaps {
-    let mut maps = RouteMaps::new(Pose2::default(), start, map);
-    maps.start(walked.first_profile.as_ref(), walked.first_view.as_ref());
-    let mut truth = start;
+/// The maps of one walk, whose localizers are [`METHODS`]'.
+fn route_maps(walked: Walk, start: Pose2) -> RouteMaps {
+    let mut truth = vec![start];
     for r in &walked.steps {
-        truth = truth.compose(&r.truth);
-        let seen = MoveSeen {
-            odometry: r.guess,
-            truth,
-            laser: r.laser.and_then(|l| l.reading),
-            vision: r.vision.and_then(|v| v.reading),
-            profile: r.profile.as_ref(),
-            view: r.view.as_ref(),
-        };
-        maps.step(&seen, estimation);
+        let last = truth.last().copied().unwrap_or(start);
+        truth.push(last.compose(&r.truth));
     }
-    maps
+    RouteMaps::new(METHODS.into_iter().zip(walked.localizers).collect(), truth)
 }
 
-/// `method`'s step errors on a walk (the end pose is the maps' business).
-fn method_trial(method: Method, walked: &Walk, estimation: &MethodParams) -> MapTrial {
+/// The step errors of run `k` (`method`) on a walk (the end pose is the maps' business).
+fn method_trial(method: Method, k: usize, walked: &Walk) -> MapTrial {
     let mut estimated = 0;
     let errors: Vec<[f64; 3]> = walked
         .steps
         .iter()
-        .map(|r| {
-            let e = estimate(method, r, r.laser.and_then(|l| l.reading), estimation);
-            estimated += usize::from(e.motion.is_some());
-            step_error(&e.used(r.guess), &r.truth)
+        .filter_map(|r| r.runs.get(k).map(|s| (r, s)))
+        .map(|(r, s)| {
+            estimated += usize::from(s.accepted);
+            step_error(&s.moved, &r.truth)
         })
         .collect();
     let mean = |k: usize| MeanSd::of(&errors.iter().map(|e| e[k].abs()).collect::<Vec<_>>()).mean;

@@ -3,16 +3,13 @@
 
 use super::features::{texture_sweep, DEFAULT_TEXTURE};
 use super::maps::{map_csv, map_summary, map_trials};
-use super::methods::{Method, MethodParams};
+use super::methods::Method;
 use super::overlap::{overlap_sweep, DEFAULT_SHARES, METHODS as OVERLAP_METHODS};
 use super::plot::write_plot;
 use super::sweep::Sweep;
 use super::walk::WalkParams;
 use super::world::WorldText;
 use super::ExperimentError;
-use crate::fusion::FusionParams;
-use crate::map::MapParams;
-use crate::safety::SafetyParams;
 use std::path::{Path, PathBuf};
 use std::str::FromStr;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
@@ -59,12 +56,9 @@ impl FromStr for Experiment {
 pub struct ExperimentParams {
     pub experiment: Experiment,
     pub world: WorldText,
-    /// The sensors, the route and the odometry; the experiment sets the seeds and sensors.
+    /// The simulator, the localizers' parameters, the route and the odometry; the experiment
+    /// sets the seeds and the localizers.
     pub walk: WalkParams,
-    pub fusion: FusionParams,
-    /// The daemon's limits the fused move must pass (module `methods`).
-    pub safety: SafetyParams,
-    pub map: MapParams,
     pub trials: usize,
     /// Trial k runs under sensor seed `first_seed + k`, the same at every level.
     pub first_seed: u64,
@@ -103,8 +97,7 @@ pub fn run_experiment(
     let seeds: Vec<u64> =
         (0..params.trials as u64).map(|k| params.first_seed.wrapping_add(k)).collect();
     let levels = |default: &[f64]| params.levels.clone().unwrap_or_else(|| default.to_vec());
-    let estimation = MethodParams { fusion: params.fusion.clone(), safety: params.safety.clone() };
-    let (w, f) = (&params.walk, &estimation);
+    let w = &params.walk;
     let sweep_out = |sweep: Sweep, methods: &[Method]| -> Result<String, ExperimentError> {
         sweep.csv().write_csv(&csv)?;
         write_plot(&png, &sweep.figure(methods))?;
@@ -113,20 +106,19 @@ pub fn run_experiment(
     let summary = match params.experiment {
         Experiment::Overlap => {
             let world = params.world.world.clone();
-            let sweep = overlap_sweep(&world, w, f, &levels(&DEFAULT_SHARES), &seeds)?;
+            let sweep = overlap_sweep(&world, w, &levels(&DEFAULT_SHARES), &seeds)?;
             sweep_out(sweep, &[Method::Tricp, Method::Fusion])?
         }
         Experiment::Features => {
             let methods = [Method::Sift];
             let sweep =
-                texture_sweep(&params.world, w, f, &levels(&DEFAULT_TEXTURE), &seeds, &methods)?;
+                texture_sweep(&params.world, w, &levels(&DEFAULT_TEXTURE), &seeds, &methods)?;
             sweep_out(sweep, &methods)?
         }
         Experiment::Fusion => {
             let sweep = texture_sweep(
                 &params.world,
                 w,
-                f,
                 &levels(&DEFAULT_TEXTURE),
                 &seeds,
                 &OVERLAP_METHODS,
@@ -141,7 +133,7 @@ pub fn run_experiment(
                 Some(_) => return bad("maps takes one level: the texture factor".into()),
             };
             let world = params.world.with_texture_scaled(factor)?;
-            let trials = map_trials(&world, w, f, &params.map, &seeds, &png)?;
+            let trials = map_trials(&world, w, &seeds, &png)?;
             map_csv(&trials).write_csv(&csv)?;
             map_summary(&trials).text()
         }

@@ -3,11 +3,11 @@
 //! (level, method), in the paper's terms: the mean and standard deviation of the error
 //! (estimate − truth) over the moves the method estimated.
 
-use super::methods::{estimate, Method, MethodEstimate, MethodParams};
+use super::methods::{Method, MethodEstimate};
 use super::plot::{Figure, PlotPanel, PlotPoint, Series};
 use super::stats::{step_error, MeanSd};
 use super::table::{cell, Table};
-use super::walk::{LaserOutcome, StepRecord};
+use super::walk::{Run, StepRecord};
 use crate::stats::quantile;
 use dsloc_hal::Pose2;
 
@@ -298,36 +298,38 @@ pub struct TrialRecords<'a> {
     pub trial: usize,
     pub seed: u64,
     pub records: &'a [StepRecord],
+    /// The walk's localizers.
+    pub runs: &'a [Run],
 }
 
 impl Sweep {
-    /// A row per move and method; `laser_of` picks the laser outcome (full profile or a
-    /// window) the methods see.
-    pub fn add_trial(
-        &mut self,
-        trial: TrialRecords<'_>,
-        methods: &[Method],
-        laser_of: impl Fn(&StepRecord) -> Option<LaserOutcome>,
-        params: &MethodParams,
-    ) {
+    /// A row per move and run among `picked` (indices into the trial's runs); the move's
+    /// laser facts are the first picked laser's, its vision facts the first picked vision's.
+    pub fn add_trial(&mut self, trial: TrialRecords<'_>, picked: &[usize]) {
         for (step, record) in trial.records.iter().enumerate() {
-            let laser = laser_of(record);
-            let vision = record.vision.unwrap_or_default();
+            let of = |k: &usize| record.runs.get(*k);
+            let laser = picked.iter().filter_map(of).find_map(|r| r.laser);
+            let vision = picked.iter().filter_map(of).find_map(|r| r.vision).unwrap_or_default();
             let facts = MoveFacts {
                 profile_points: laser.map_or(0, |l| l.points),
                 overlap_points: laser.map_or(0, |l| l.overlap_points),
                 features: vision.features,
                 inliers: vision.inliers,
             };
-            let reading = laser.and_then(|l| l.reading);
-            for &method in methods {
-                let estimate = estimate(method, record, reading, params);
+            for &k in picked {
+                let (Some(run), Some(outcome)) = (trial.runs.get(k), record.runs.get(k)) else {
+                    continue;
+                };
+                let estimate = MethodEstimate {
+                    motion: outcome.accepted.then_some(outcome.moved),
+                    uncertainty: outcome.uncertainty,
+                };
                 self.rows.push(SweepRow::new(
                     trial.level,
                     (trial.trial, trial.seed, step),
                     record.truth,
-                    record.guess,
-                    method,
+                    outcome.moved,
+                    run.method,
                     estimate,
                     facts,
                 ));

@@ -1,15 +1,15 @@
 //! One trial: a route walked under one sensor seed. At every stop the simulator renders what
-//! the sensors see from the true pose; both paths start from the same odometry guess, and
-//! the previous full profile and view are always the models.
+//! the sensors see from the true pose, and each of the trial's localizers (one per method, as
+//! the robot would run it: [`crate::localize`]) localizes on those frames from the same
+//! odometry.
 
+use super::methods::Method;
+use super::outcome::{LaserOutcome, VisionOutcome};
 use super::route::OdometryNoise;
 use super::ExperimentError;
 use crate::config::Config;
-use crate::laser::tricp::{trimmed_icp, IcpEstimate, ModelTree};
-use crate::laser::uncertainty::icp_uncertainty;
-use crate::laser::{laser_step, LaserEvidence, LaserParams, Profile};
-use crate::vision::{
-    vision_step, EgomotionError, Rectifier, StereoView, VisionEvidence, VisionFailure, VisionParams,
+use crate::localize::{
+    FrameError, Frames, LocalizeOptions, Localized, Localizer, LocalizerParams, Reference,
 };
 use dsloc_hal::sim::laser::{render_laser, LaserSimParams};
 use dsloc_hal::sim::rig::SimRig;
@@ -19,14 +19,33 @@ use dsloc_hal::{FrameMeta, LaserFrame, Pose2, Stamp, StereoFrame};
 use rand::SeedableRng;
 use rand_pcg::Pcg64;
 
+/// One localizer of a trial: a method, and the share of each current profile TrICP matches.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Run {
+    pub method: Method,
+    pub profile_share: f64,
+}
+
+impl Run {
+    /// `method` on whole profiles.
+    pub fn whole(method: Method) -> Run {
+        Run { method, profile_share: 1.0 }
+    }
+}
+
 /// Everything a trial depends on.
 #[derive(Debug, Clone)]
 pub struct WalkParams {
+    /// The simulated sensors as they truly are.
     pub rig: SimRig,
     pub laser_sim: LaserSimParams,
     pub stereo_sim: StereoSimParams,
-    pub laser: LaserParams,
-    pub vision: VisionParams,
+    /// The localizers' parameters (calibration, sensors, fusion, safety, maps); each run sets
+    /// its options.
+    pub localizer: LocalizerParams,
+    /// What each step is matched against: the paper's frame-to-frame reference judges each
+    /// move alone; the robot's, the last accepted step.
+    pub reference: Reference,
     /// The true start pose in the world.
     pub start: Pose2,
     /// The true motion of each move.
@@ -34,268 +53,172 @@ pub struct WalkParams {
     pub odometry: OdometryNoise,
     /// Sensor seed (both simulated cameras); the odometry's noise is seeded from it too.
     pub seed: u64,
-    pub use_laser: bool,
-    pub use_vision: bool,
-    /// Besides the full profile, TrICP on the middle share of each current profile.
-    pub laser_shares: Vec<f64>,
-    /// Keep each step's profile and view in its record (the maps need them).
+    /// The localizers, all on the same frames.
+    pub runs: Vec<Run>,
+    /// Keep the localizers at the end (their maps and trajectories).
     pub keep_maps: bool,
 }
 
 impl Default for WalkParams {
     fn default() -> Self {
-        WalkParams {
-            rig: dsloc_hal::sim::default_rig(),
-            laser_sim: LaserSimParams::default(),
-            stereo_sim: StereoSimParams::default(),
-            laser: LaserParams::default(),
-            vision: VisionParams::default(),
-            start: Pose2::default(),
-            moves: Vec::new(),
-            odometry: OdometryNoise::default(),
-            seed: 0,
-            use_laser: true,
-            use_vision: true,
-            laser_shares: Vec::new(),
-            keep_maps: false,
-        }
+        WalkParams::from_config(&Config::default(), Vec::new())
     }
 }
 
 impl WalkParams {
-    /// The sensors, the simulator and the start pose of `config`, walking `moves`.
+    /// The sensors, the simulator and the start pose of `config`, walking `moves` with the
+    /// paper's frame-to-frame reference, every method on whole profiles.
     pub fn from_config(config: &Config, moves: Vec<Pose2>) -> WalkParams {
         let calibration = &config.calibration;
         WalkParams {
             rig: SimRig { laser: calibration.laser, stereo: calibration.stereo },
             laser_sim: config.sim.laser.clone(),
             stereo_sim: config.sim.stereo.clone(),
-            laser: config.laser.clone(),
-            vision: config.vision.clone(),
+            localizer: LocalizerParams::from_config(config),
+            reference: Reference::PreviousFrame,
             start: config.sim.start_pose.to_pose(),
             moves,
-            ..WalkParams::default()
+            odometry: OdometryNoise::default(),
+            seed: 0,
+            runs: Method::ALL.into_iter().map(Run::whole).collect(),
+            keep_maps: false,
         }
     }
 }
 
-/// A sensor's estimate of one move and its U.
+/// What one localizer made of one move.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Reading {
-    pub motion: Pose2,
+pub struct RunStep {
+    /// TrICP's outcome (`None` for a localizer without the laser).
+    pub laser: Option<LaserOutcome>,
+    /// SIFT's outcome (`None` without the vision).
+    pub vision: Option<VisionOutcome>,
+    /// The localizer accepted the step (its pose moved on by its estimate).
+    pub accepted: bool,
+    /// How far its believed pose moved over the move: the estimate when accepted, the
+    /// odometry otherwise (and after a refusal, the estimate less the dead reckoning).
+    pub moved: Pose2,
+    /// The fused mass left on the whole frame Θ (Tz line), or the sensor's U for a
+    /// sensor-only localizer; 1 when not accepted.
     pub uncertainty: f64,
-}
-
-impl Reading {
-    /// The estimate when it is evidence (U < 1).
-    pub fn evidence(r: Option<Reading>) -> Option<Pose2> {
-        r.filter(|r| r.uncertainty < 1.0).map(|r| r.motion)
-    }
-}
-
-/// TrICP on one move.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct LaserOutcome {
-    /// `None` when TrICP gave no estimate (it may give one with U = 1).
-    pub reading: Option<Reading>,
-    /// Points of the current profile (or of its window) matched.
-    pub points: usize,
-    /// Pairs TrICP kept: the overlapping points.
-    pub overlap_points: usize,
-    /// Corners of the current profile (or window) and the overlap length x, mm: Table 1's
-    /// inputs (0 without an estimate).
-    pub corners: usize,
-    pub overlap_length_mm: f64,
-    /// The estimate converged and constrains every direction: Table 1 applies to it.
-    pub usable: bool,
-}
-
-impl LaserOutcome {
-    fn of(estimate: Option<&IcpEstimate>, uncertainty: f64, points: usize) -> LaserOutcome {
-        LaserOutcome {
-            reading: estimate.map(|e| Reading { motion: e.motion, uncertainty }),
-            points,
-            overlap_points: estimate.map_or(0, |e| e.kept_pairs),
-            corners: estimate.map_or(0, |e| e.corner_count),
-            overlap_length_mm: estimate.map_or(0.0, |e| e.overlap_length_mm),
-            usable: estimate.is_some_and(|e| e.converged && !e.degeneracy.is_degenerate()),
-        }
-    }
-
-    fn from_evidence(ev: &LaserEvidence, profile: Option<&Profile>) -> LaserOutcome {
-        let points = profile.map_or(0, |p| p.points.len());
-        LaserOutcome::of(ev.estimate.as_ref().ok(), ev.uncertainty, points)
-    }
-}
-
-/// SIFT on one move.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct VisionOutcome {
-    pub reading: Option<Reading>,
-    /// SIFT features per image of the current pair (mean of left and right).
-    pub features: f64,
-    pub landmarks: usize,
-    /// Landmarks matched with the previous view, and those that agree with the motion.
-    pub matched: usize,
-    pub inliers: usize,
-}
-
-impl VisionOutcome {
-    /// What the vision path made of a move: `view` is the current pair's.
-    pub fn new(view: Option<&StereoView>, ev: &VisionEvidence) -> VisionOutcome {
-        let (mut features, landmarks) = view.map_or((0.0, 0), |v| {
-            ((v.left_features + v.right_features) as f64 / 2.0, v.landmarks.len())
-        });
-        let (matched, inliers) = match &ev.estimate {
-            Ok(e) => (e.matched, e.inliers),
-            Err(VisionFailure::NoFeatures { left, right })
-            | Err(VisionFailure::NoLandmarks { left, right }) => {
-                features = (left + right) as f64 / 2.0;
-                (0, 0)
-            }
-            Err(VisionFailure::Egomotion(EgomotionError::TooFewMatches { matched })) => {
-                (*matched, 0)
-            }
-            Err(VisionFailure::Egomotion(EgomotionError::TooFewInliers {
-                matched,
-                inliers,
-                ..
-            })) => (*matched, *inliers),
-            Err(_) => (0, 0),
-        };
-        let reading = ev
-            .estimate
-            .as_ref()
-            .ok()
-            .map(|e| Reading { motion: e.motion, uncertainty: ev.uncertainty });
-        VisionOutcome { reading, features, landmarks, matched, inliers }
-    }
 }
 
 /// One move of a trial.
 #[derive(Debug, Clone, PartialEq)]
 pub struct StepRecord {
     pub truth: Pose2,
-    /// The odometry: both sensors' starting guess, and the motion a robot without an
-    /// estimate moves on.
+    /// The move's odometry: every localizer's starting guess.
     pub guess: Pose2,
-    /// TrICP on the full current profile (`None` without the laser).
-    pub laser: Option<LaserOutcome>,
-    /// TrICP on the middle of the current profile, one per `laser_shares`.
-    pub windows: Vec<LaserOutcome>,
-    pub vision: Option<VisionOutcome>,
-    /// The current profile and view, with `keep_maps`.
-    pub profile: Option<Profile>,
-    pub view: Option<StereoView>,
+    /// One per [`WalkParams::runs`], in order.
+    pub runs: Vec<RunStep>,
 }
 
-/// A walked route: every move, and (with `keep_maps`) what the sensors saw at the start.
-#[derive(Debug, Clone, PartialEq, Default)]
-pub struct Walk {
-    pub first_profile: Option<Profile>,
-    pub first_view: Option<StereoView>,
-    pub steps: Vec<StepRecord>,
-}
-
-/// The middle `share` of `profile`'s points, with the corners seen in that window only.
-pub fn profile_window(profile: &Profile, share: f64) -> Profile {
-    let n = profile.points.len();
-    if n == 0 {
-        return profile.clone();
+impl StepRecord {
+    /// The first run's laser outcome at `share`, whatever its method.
+    pub fn laser_at(&self, runs: &[Run], share: f64) -> Option<LaserOutcome> {
+        let at = |r: &(&Run, &RunStep)| r.0.profile_share == share;
+        runs.iter().zip(&self.runs).filter(at).find_map(|(_, s)| s.laser)
     }
-    let keep = ((n as f64 * share) as usize).clamp(1, n);
-    let from = (n - keep) / 2;
-    let mut out = profile.clone();
-    out.points = profile.points[from..from + keep].to_vec();
-    // Segments index the full profile; a window has none of its own.
-    out.segments.clear();
-    let bearing = |z: f64, y: f64| y.atan2(z);
-    let (lo, hi) = (&out.points[0], &out.points[keep - 1]);
-    let (b0, b1) = (bearing(lo.z_mm, lo.y_mm), bearing(hi.z_mm, hi.y_mm));
-    let (bmin, bmax) = (b0.min(b1), b0.max(b1));
-    out.corners.retain(|c| (bmin..=bmax).contains(&bearing(c.z_mm, c.y_mm)));
-    out
+
+    /// The first run's vision outcome (every run with the vision sees the same).
+    pub fn vision(&self) -> Option<VisionOutcome> {
+        self.runs.iter().find_map(|s| s.vision)
+    }
+}
+
+/// A walked route: every move, and (with `keep_maps`) the localizers at the end.
+#[derive(Debug, Default)]
+pub struct Walk {
+    pub steps: Vec<StepRecord>,
+    pub localizers: Vec<Localizer>,
 }
 
 /// Walk `params.moves` through `world` from `params.start`.
 pub fn walk(world: &World, params: &WalkParams) -> Result<Walk, ExperimentError> {
-    if let Some(s) =
-        params.laser_shares.iter().find(|s| !(s.is_finite() && **s > 0.0 && **s <= 1.0))
+    if let Some(r) = params
+        .runs
+        .iter()
+        .find(|r| !(r.profile_share.is_finite() && r.profile_share > 0.0 && r.profile_share <= 1.0))
     {
+        let s = r.profile_share;
         return Err(ExperimentError::BadParameter(format!("profile share {s} must be in (0, 1]")));
     }
-    let (rig, lp, vp) = (&params.rig, &params.laser, &params.vision);
-    let rectifier = Rectifier::new(&rig.stereo, &vp.rectify)?;
+    let mut localizers = params
+        .runs
+        .iter()
+        .map(|run| {
+            let options = LocalizeOptions {
+                sensors: run.method.sensors(),
+                reference: params.reference,
+                profile_share: run.profile_share,
+            };
+            Localizer::with_params(LocalizerParams { options, ..params.localizer.clone() })
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    let use_laser = params.runs.iter().any(|r| r.method.sensors().laser());
+    let use_vision = params.runs.iter().any(|r| r.method.sensors().vision());
+    let rig = &params.rig;
     let laser_sim = LaserSimParams { seed: params.seed, ..params.laser_sim.clone() };
     let stereo_sim = StereoSimParams { seed: params.seed, ..params.stereo_sim.clone() };
-    let laser_frame = |pose: &Pose2, seq| {
-        let (on, off) = render_laser(world, &rig.laser, &laser_sim, pose, seq);
-        LaserFrame { meta: FrameMeta::default(), laser_on: on, laser_off: off }
-    };
-    let stereo_frame = |pose: &Pose2, seq| -> Result<StereoFrame, ExperimentError> {
-        let (left, right) = render_stereo(world, &rig.stereo, &stereo_sim, pose, seq)
-            .map_err(ExperimentError::Render)?;
-        Ok(StereoFrame { meta: FrameMeta::default(), right_stamp: Stamp(0), left, right })
+    let frames = |pose: &Pose2, seq| -> Result<Frames, ExperimentError> {
+        let laser = if use_laser {
+            let (on, off) = render_laser(world, &rig.laser, &laser_sim, pose, seq);
+            Ok(LaserFrame { meta: FrameMeta::default(), laser_on: on, laser_off: off })
+        } else {
+            Err(FrameError::NotUsed)
+        };
+        let stereo = if use_vision {
+            let (left, right) = render_stereo(world, &rig.stereo, &stereo_sim, pose, seq)
+                .map_err(ExperimentError::Render)?;
+            Ok(StereoFrame { meta: FrameMeta::default(), right_stamp: Stamp(0), left, right })
+        } else {
+            Err(FrameError::NotUsed)
+        };
+        Ok(Frames { laser, stereo })
     };
     let mut rng = Pcg64::seed_from_u64(params.seed.wrapping_add(1000));
     let mut pose = params.start;
-    let (mut model, mut view, mut out) = (None, None, Walk::default());
-    if params.use_laser {
-        let (first, _) = laser_step(None, &laser_frame(&pose, 0), &rig.laser, pose, lp);
-        model = first.as_ref().and_then(|p| ModelTree::from_profile(p, &lp.tricp).ok());
-        out.first_profile = first.filter(|_| params.keep_maps);
+    let first = frames(&pose, 0)?;
+    for l in &mut localizers {
+        l.localize(&first);
     }
-    if params.use_vision {
-        view = vision_step(None, &stereo_frame(&pose, 0)?, &rectifier, pose, vp).0;
-        if params.keep_maps {
-            out.first_view = view.clone();
-        }
-    }
+    let mut out = Walk::default();
     for (k, truth) in params.moves.iter().enumerate() {
-        let seq = k as u64 + 1;
         pose = pose.compose(truth);
         let guess = params.odometry.guess(truth, &mut rng);
-        let mut record = StepRecord {
-            truth: *truth,
-            guess,
-            laser: None,
-            windows: Vec::new(),
-            vision: None,
-            profile: None,
-            view: None,
-        };
-        if params.use_laser {
-            let frame = laser_frame(&pose, seq);
-            let (profile, ev) = laser_step(model.as_ref(), &frame, &rig.laser, guess, lp);
-            record.laser = Some(LaserOutcome::from_evidence(&ev, profile.as_ref()));
-            record.windows = params
-                .laser_shares
-                .iter()
-                .map(|&share| match (model.as_ref(), profile.as_ref()) {
-                    (Some(m), Some(p)) => {
-                        let w = profile_window(p, share);
-                        let est = trimmed_icp(m, &w, guess, &lp.tricp).ok();
-                        let u = est.as_ref().map_or(lp.uncertainty.no_evidence, |e| {
-                            icp_uncertainty(&lp.uncertainty, e)
-                        });
-                        LaserOutcome::of(est.as_ref(), u, w.points.len())
-                    }
-                    _ => LaserOutcome::default(),
-                })
-                .collect();
-            model = profile.as_ref().and_then(|p| ModelTree::from_profile(p, &lp.tricp).ok());
-            record.profile = profile.filter(|_| params.keep_maps);
-        }
-        if params.use_vision {
-            let frame = stereo_frame(&pose, seq)?;
-            let (next, ev) = vision_step(view.as_ref(), &frame, &rectifier, guess, vp);
-            record.vision = Some(VisionOutcome::new(next.as_ref(), &ev));
-            view = next;
-            if params.keep_maps {
-                record.view = view.clone();
-            }
-        }
-        out.steps.push(record);
+        let now = frames(&pose, k as u64 + 1)?;
+        let runs = params
+            .runs
+            .iter()
+            .zip(&mut localizers)
+            .map(|(run, l)| {
+                let before = l.dead_reckoning();
+                l.moved_by(guess);
+                let localized = l.localize(&now);
+                run_step(run, &localized, before.between(&l.dead_reckoning()))
+            })
+            .collect();
+        out.steps.push(StepRecord { truth: *truth, guess, runs });
+    }
+    if params.keep_maps {
+        out.localizers = localizers;
     }
     Ok(out)
+}
+
+fn run_step(run: &Run, localized: &Localized, moved: Pose2) -> RunStep {
+    let sensors = run.method.sensors();
+    let laser = sensors.laser().then(|| {
+        LaserOutcome::new(&localized.laser, localized.profile.as_ref(), run.profile_share)
+    });
+    let vision = sensors.vision().then(|| VisionOutcome::new(localized.view, &localized.vision));
+    let accepted = localized.accepted.is_ok();
+    let uncertainty = match (accepted, run.method, &localized.fused) {
+        (false, _, _) => 1.0,
+        (true, Method::Tricp, _) => localized.laser.uncertainty,
+        (true, Method::Sift, _) => localized.vision.uncertainty,
+        (true, Method::Fusion, Ok(f)) => f.tz.frame_mass,
+        (true, Method::Fusion, Err(_)) => 1.0,
+    };
+    RunStep { laser, vision, accepted, moved, uncertainty }
 }

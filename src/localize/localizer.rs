@@ -38,7 +38,7 @@ impl LocalizerParams {
     pub fn from_config(config: &Config) -> LocalizerParams {
         LocalizerParams {
             laser_calibration: config.calibration.laser,
-            stereo_calibration: config.calibration.stereo.clone(),
+            stereo_calibration: config.calibration.stereo,
             laser: config.laser.clone(),
             vision: config.vision.clone(),
             fusion: config.fusion.clone(),
