@@ -34,9 +34,9 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // tests fail by panicking
 
+use dsloc::experiment::methods::Method as Sensor;
 use dsloc::experiment::stats::{fit_sensor_model, step_error as error, SigmaFloors};
 use dsloc::experiment::world::WorldText;
-use dsloc::experiment::methods::Method as Sensor;
 use dsloc::experiment::{walk as walk_route, Reading, Run, WalkParams};
 use dsloc::fusion::{
     fuse, ErrorModel, Evidence, FusionMode, FusionParams, MoveKind, SensorModel, Source,

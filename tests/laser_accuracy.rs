@@ -6,8 +6,8 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // tests fail by panicking
 
-use dsloc::laser::profile_window;
 use dsloc::laser::profile::profile_from_frame;
+use dsloc::laser::profile_window;
 use dsloc::laser::tricp::{trimmed_icp, ModelTree};
 use dsloc::laser::uncertainty::icp_uncertainty;
 use dsloc::laser::{LaserParams, Profile};

@@ -5,12 +5,12 @@
 //! Table 2's bands).
 
 use super::{CalibrateError, LaserSample, Samples, VisionSample};
+use crate::experiment::methods::Method;
 use crate::experiment::runner::run_parallel;
 use crate::experiment::stats::step_error;
-use crate::experiment::methods::Method;
 use crate::experiment::walk::{walk, Run, StepRecord, WalkParams};
-use crate::experiment::LaserOutcome;
 use crate::experiment::world::WorldText;
+use crate::experiment::LaserOutcome;
 use crate::fusion::{gate, FusionParams, MoveKind};
 use dsloc_hal::Pose2;
 use std::path::PathBuf;

@@ -51,7 +51,10 @@ pub(super) fn run(args: &RouteArgs) -> anyhow::Result<()> {
         .iter()
         .map(|m| {
             let options = LocalizeOptions { sensors: m.sensors(), ..LocalizeOptions::default() };
-            Localizer::with_params(LocalizerParams { options, ..LocalizerParams::from_config(&config) })
+            Localizer::with_params(LocalizerParams {
+                options,
+                ..LocalizerParams::from_config(&config)
+            })
         })
         .collect::<Result<Vec<_>, _>>()
         .context("calibration.stereo")?;
@@ -114,9 +117,10 @@ pub(super) fn run(args: &RouteArgs) -> anyhow::Result<()> {
             odo.dtheta_rad.to_degrees(),
         );
     }
-    for (m, e) in METHODS.iter().zip(&errors) {
-        e.summary(m.title(), moves.len());
-    }
+    let [fused_errors, laser_errors, vision_errors] = &errors;
+    laser_errors.summary("TrICP", moves.len());
+    vision_errors.summary("SIFT", moves.len());
+    fused_errors.summary("fusion", moves.len());
     let maps = RouteMaps::new(METHODS.into_iter().zip(localizers).collect(), true_poses);
     for d in maps.drift() {
         let (name, mm, deg) = (d.method.title(), d.position_mm, d.heading_deg);

@@ -3,10 +3,10 @@
 
 use crate::config::Config;
 use crate::dataset::EurocStereo;
-use crate::stats::{median, quantile};
 use crate::localize::{
     FrameError, Frames, LocalizeOptions, Localizer, LocalizerParams, Reference, Sensors,
 };
+use crate::stats::{median, quantile};
 use crate::vision::VisionParams;
 use anyhow::Context;
 use std::path::PathBuf;

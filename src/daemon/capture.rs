@@ -281,8 +281,7 @@ mod tests {
     fn a_timeout_is_retried_at_once_and_a_disconnect_with_backoff() {
         let slow = camera(CameraError::Timeout { device: "/dev/video0".into(), timeout_ms: 5 });
         assert_eq!(retry_after(&slow, 3), Some(Duration::from_millis(20)));
-        let away =
-            CameraError::Disconnected { device: "/dev/video0".into(), reason: "EIO".into() };
+        let away = CameraError::Disconnected { device: "/dev/video0".into(), reason: "EIO".into() };
         let away = camera(away);
         assert_eq!(retry_after(&away, 0), Some(Duration::from_millis(100)));
         assert_eq!(retry_after(&away, 2), Some(Duration::from_millis(400)));

@@ -2,8 +2,8 @@
 //! localizer sees the same frames and odometry in the same order, so with the same
 //! configuration it gives the same poses, bit for bit; the replay checks that it does.
 
-use crate::localize::{FrameError, Frames, Localized, Localizer};
 use crate::config::Config;
+use crate::localize::{FrameError, Frames, Localized, Localizer};
 use crate::record::{RecordError, Recorded, Recording};
 use crate::vision::CalibrationError;
 use dsloc_hal::{LaserFrame, Pose2, StereoFrame};

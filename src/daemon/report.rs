@@ -1,9 +1,9 @@
 //! What one step publishes: the pose, the step report and the recording's copy of both.
 
-use crate::localize::Localized;
 use crate::fusion::Gated;
 use crate::ipc::{text, PoseStamped, SensorReport, StepReport};
 use crate::laser::LaserEvidence;
+use crate::localize::Localized;
 use crate::vision::VisionEvidence;
 use dsloc_hal::{Move, Odometry, Pose2};
 use nalgebra::Matrix3;

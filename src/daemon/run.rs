@@ -3,7 +3,6 @@
 
 use super::capture::{Camera, CaptureThread};
 use super::goal_request::RefusalGate;
-use crate::localize::{Frames, Localizer};
 use super::mission::{Goal, Mission, Next};
 use super::supervisor::{Health, Keepers, Limits};
 use crate::config::{Backend, Config};
@@ -12,6 +11,7 @@ use crate::ipc::{
     DaemonState, GoalRequest, Ipc, PoseStamped, StatusReport, StepReport, TopicPublisher,
     TopicSubscriber,
 };
+use crate::localize::{Frames, Localizer};
 use crate::planner::check_move;
 use crate::record::Recorder;
 use dsloc_hal::{clock, ErrorKind, Move, Odometry, WheelController};

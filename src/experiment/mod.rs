@@ -25,6 +25,6 @@ pub mod walk;
 pub mod world;
 
 pub use error::ExperimentError;
-pub use runner::{run_experiment, Experiment, ExperimentParams, Report};
 pub use outcome::{LaserOutcome, Reading, VisionOutcome};
+pub use runner::{run_experiment, Experiment, ExperimentParams, Report};
 pub use walk::{walk, Run, RunStep, StepRecord, Walk, WalkParams};

@@ -1,8 +1,8 @@
 //! What one localizer made of one move, in the experiments' terms: each sensor's reading and
 //! its inputs to the U tables, and the move the robot moved on.
 
-use crate::laser::{window_len, LaserEvidence, Profile};
 use crate::laser::tricp::IcpEstimate;
+use crate::laser::{window_len, LaserEvidence, Profile};
 use crate::localize::ViewCounts;
 use crate::vision::{EgomotionError, VisionEvidence, VisionFailure};
 use dsloc_hal::Pose2;
@@ -72,9 +72,8 @@ pub struct VisionOutcome {
 impl VisionOutcome {
     /// What the vision path made of a move: `view` is the current pair's.
     pub fn new(view: Option<ViewCounts>, ev: &VisionEvidence) -> VisionOutcome {
-        let (mut features, landmarks) = view.map_or((0.0, 0), |v| {
-            ((v.left_features + v.right_features) as f64 / 2.0, v.landmarks)
-        });
+        let (mut features, landmarks) = view
+            .map_or((0.0, 0), |v| ((v.left_features + v.right_features) as f64 / 2.0, v.landmarks));
         let (matched, inliers) = match &ev.estimate {
             Ok(e) => (e.matched, e.inliers),
             Err(VisionFailure::NoFeatures { left, right })

@@ -76,3 +76,77 @@ pub fn gated_evidence(
     }
     out
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::laser::tricp::{Degeneracy, IcpEstimate};
+    use crate::laser::LaserFailure;
+    use crate::vision::VisionFailure;
+    use std::time::Duration;
+
+    fn laser_at(z_mm: f64, uncertainty: f64) -> LaserEvidence {
+        let estimate = IcpEstimate {
+            motion: Pose2::new(z_mm, 0.0, 0.0),
+            overlap_ratio: 0.9,
+            overlap_length_mm: 2000.0,
+            trimmed_mse_mm2: 1.0,
+            iterations: 10,
+            converged: true,
+            kept_pairs: 300,
+            corner_count: 4,
+            observability: 0.5,
+            degeneracy: Degeneracy::WellConstrained,
+        };
+        LaserEvidence { estimate: Ok(estimate), uncertainty }
+    }
+
+    fn no_vision() -> VisionEvidence {
+        let estimate = Err(VisionFailure::NoFrame("test".into()));
+        VisionEvidence { estimate, uncertainty: 1.0, motion_time: Duration::ZERO }
+    }
+
+    #[test]
+    fn the_odometry_is_a_third_source_only_when_enabled() {
+        let odometry = Pose2::new(500.0, 0.0, 0.0);
+        let mut p = FusionParams::default();
+        p.odometry.enabled = false;
+        let off = step_evidence(&laser_at(503.0, 0.3), &no_vision(), odometry, &p);
+        assert_eq!(off.evidence.iter().map(|e| e.source).collect::<Vec<_>>(), [Source::Laser]);
+        p.odometry.enabled = true;
+        let on = step_evidence(&laser_at(503.0, 0.3), &no_vision(), odometry, &p);
+        let sources: Vec<Source> = on.evidence.iter().map(|e| e.source).collect();
+        assert_eq!(sources, [Source::Laser, Source::Odometry]);
+        let odo = on.evidence[1];
+        assert_eq!((odo.motion, odo.uncertainty), (odometry, p.odometry.uncertainty));
+    }
+
+    #[test]
+    fn with_the_odometry_on_a_step_without_sensors_still_fuses() {
+        let odometry = Pose2::new(500.0, 0.0, 0.0);
+        let none = LaserEvidence { estimate: Err(LaserFailure::NoModel), uncertainty: 1.0 };
+        let mut p = FusionParams::default();
+        p.odometry.enabled = false;
+        let (_, off) = judge(&none, &no_vision(), odometry, &p);
+        assert_eq!(off.err(), Some(FusionError::NoEvidence));
+        p.odometry.enabled = true;
+        let (_, on) = judge(&none, &no_vision(), odometry, &p);
+        let fused = on.unwrap();
+        assert_eq!(fused.sources.len(), 1);
+        // The odometry's model (its bias corrected) on the candidate lattice: near the guess.
+        assert!(
+            (fused.motion.z_mm - 500.0).abs() < 3.0 * p.odometry.model.tz_mm.sigma,
+            "{fused:?}"
+        );
+    }
+
+    #[test]
+    fn a_gated_estimate_gives_no_evidence_and_says_why() {
+        let odometry = Pose2::new(500.0, 0.0, 0.0);
+        let p = FusionParams::default();
+        // 400 mm off a 500 mm odometry: far beyond 5 σ of the odometry's model.
+        let far = step_evidence(&laser_at(900.0, 0.2), &no_vision(), odometry, &p);
+        assert!(far.evidence.iter().all(|e| e.source != Source::Laser));
+        assert!(far.laser_gated.is_some() && far.vision_gated.is_none());
+    }
+}

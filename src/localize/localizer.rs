@@ -258,8 +258,14 @@ impl Localizer {
         };
         let model = self.model.as_ref().map(|(_, tree)| tree);
         let share = params.options.profile_share;
-        let (profile, evidence) =
-            laser_step_on_share(model, frame, &params.laser_calibration, guess, &params.laser, share);
+        let (profile, evidence) = laser_step_on_share(
+            model,
+            frame,
+            &params.laser_calibration,
+            guess,
+            &params.laser,
+            share,
+        );
         (profile, evidence, t0.elapsed())
     }
 
@@ -281,7 +287,8 @@ impl Localizer {
                 return (None, evidence, t0.elapsed());
             }
         };
-        let (view, evidence) = vision_step(self.view.as_ref(), frame, &self.rectifier, guess, params);
+        let (view, evidence) =
+            vision_step(self.view.as_ref(), frame, &self.rectifier, guess, params);
         (view, evidence, t0.elapsed())
     }
 
@@ -331,8 +338,8 @@ impl Localizer {
 
     fn take_models(&mut self, profile: Option<&Profile>, view: Option<StereoView>) {
         let tricp = &self.params.laser.tricp;
-        self.model = profile
-            .and_then(|p| ModelTree::from_profile(p, tricp).ok().map(|t| (p.clone(), t)));
+        self.model =
+            profile.and_then(|p| ModelTree::from_profile(p, tricp).ok().map(|t| (p.clone(), t)));
         self.view = view;
     }
 

@@ -2,9 +2,9 @@
 //! it failed.
 
 use crate::daemon::capture::CaptureStartError;
-use crate::localize::{Localized, Localizer};
 use crate::devices::OpenError;
 use crate::ipc::{IpcError, StatusReport, StepReport};
+use crate::localize::{Localized, Localizer};
 use crate::notify::Notifier;
 use crate::record::RecordError;
 use crate::vision::CalibrationError;

@@ -2,9 +2,9 @@
 //! and everything of the step to the recording.
 
 use super::{Daemon, DaemonError, Observer, StepEvent};
-use crate::localize::{Frames, Localized};
 use crate::daemon::report::{pose_stamped, step_json, step_report};
 use crate::ipc::PoseStamped;
+use crate::localize::{Frames, Localized};
 use dsloc_hal::{clock, Move, Odometry};
 use std::time::{Duration, Instant};
 
@@ -58,8 +58,10 @@ impl Daemon<'_> {
             }
             let refusal = localized.accepted.as_ref().err().map(|r| r.to_string());
             let mut value = step_json(&report, attempt, refusal);
-            value["laser_frame_error"] = frames.laser.as_ref().err().map(ToString::to_string).into();
-            value["stereo_frame_error"] = frames.stereo.as_ref().err().map(ToString::to_string).into();
+            value["laser_frame_error"] =
+                frames.laser.as_ref().err().map(ToString::to_string).into();
+            value["stereo_frame_error"] =
+                frames.stereo.as_ref().err().map(ToString::to_string).into();
             rec.json(crate::daemon::replay::STEP_TOPIC, stamp, &value)?;
             if let Some(p) = &localized.profile {
                 let points: Vec<(f64, f64)> = p.points.iter().map(|q| (q.z_mm, q.y_mm)).collect();

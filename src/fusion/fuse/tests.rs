@@ -149,9 +149,10 @@ fn joint_and_paper_modes_agree_on_a_plain_case() {
 }
 
 #[test]
-fn odometry_is_a_third_source_when_enabled() {
-    let mut p = FusionParams::default();
-    p.odometry.enabled = true;
+fn the_odometry_fuses_as_a_source_of_its_own() {
+    // Whether it takes part is the localizer's business (`[fusion.odometry] enabled`, tested
+    // in src/localize/judge.rs); given as evidence, it is fused by its own model.
+    let p = FusionParams::default();
     let odo = evidence(Source::Odometry, 500.0, 0.0, 0.0, p.odometry.uncertainty);
     let f = fuse(&[odo], MoveKind::Translation, &p).unwrap();
     assert_eq!(f.sources.len(), 1);
