@@ -92,8 +92,13 @@ fn tricp_meets_the_accuracy_targets_along_the_lab_route() {
         all.len()
     );
     assert!(good.len() * 2 >= all.len(), "most route steps overlap by half or more");
+    // The targets, then regression bounds at about three times what is measured
+    // (2026-12-23, 39 of 60 trials: median 0.08 mm / 0.011°, p90 0.30 mm / 0.038°, the
+    // README's figures).
     assert!(dz50 <= 5.0, "median |Tz error| {dz50:.2} mm");
     assert!(th50 <= 0.3, "median |θ error| {th50:.3}°");
+    assert!(dz50 <= 0.25 && th50 <= 0.035, "median {dz50:.3} mm, {th50:.4}°");
+    assert!(dz90 <= 0.9 && th90 <= 0.12, "p90 {dz90:.3} mm, {th90:.4}°");
     // A confident estimate is never far off: the tail the fusion would trust.
     for t in all.iter().filter(|t| t.confident && t.uncertainty < 1.0) {
         assert!(
@@ -148,6 +153,11 @@ fn at_partial_overlap_trimming_beats_plain_icp_and_error_rises_as_overlap_falls(
     }
     assert!(partial.len() >= 10, "enough partial-overlap trials: {}", partial.len());
     assert!(t_med * 3.0 <= p_med, "TrICP {t_med:.2} vs plain ICP {p_med:.2}");
+    // Regression bounds near what is measured (2026-12-23, 35 trials at overlap ≤ 0.6: TrICP
+    // 0.41, plain ICP 29.84, the README's figures; a ratio of 73): TrICP's own median at about
+    // 3×, and trimming still worth more than a factor 25.
+    assert!(t_med <= 1.2, "TrICP's partial-overlap median {t_med:.2} (mm + 10 mm/°)");
+    assert!(t_med * 25.0 <= p_med, "TrICP {t_med:.2} vs plain ICP {p_med:.2}");
     // Fig. 5's trend: the lowest-overlap band has the largest error tail and uncertainty.
     let (low, high) = (rows[0], rows[rows.len() - 1]);
     assert!(low.1 > high.1, "p90 |Tz| error falls with overlap: {low:?} vs {high:?}");
