@@ -1,8 +1,9 @@
 //! The fusion on the simulator (paper, section 5): the lab route walked with the laser path
 //! (rendered frames → profiles → TrICP, U_icp) and the vision path (rendered stereo pairs →
 //! SIFT → ego-motion, U_sift) from the same odometry guess, each step's two estimates fused by
-//! Dempster's rule. Checks that the fused per-step error is no worse than the better single
-//! sensor in every regime, and clearly better where one sensor is weak:
+//! Dempster's rule. Checks that the fused per-step error beats the better single sensor on Tz
+//! in every regime and on θ in the lab, equals it on θ (within 0.1 %) where one sensor is weak,
+//! and is clearly better than the weak one:
 //!
 //! 1. the lab as it is (both sensors good);
 //! 2. the lab with every `features_per_m2` scaled by 0.03 (few SIFT features: most steps have
@@ -232,7 +233,7 @@ fn describe(name: &str, m: &SensorModel, n: usize) -> String {
 }
 
 #[test]
-fn fusion_is_no_worse_than_the_better_sensor_and_better_where_one_is_weak() {
+fn fusion_is_as_good_as_the_better_sensor_and_better_where_one_is_weak() {
     let start = Instant::now();
     let text = WorldText::read(&lab_path()).unwrap();
     let lab = text.world.clone();
@@ -351,21 +352,62 @@ fn fusion_is_no_worse_than_the_better_sensor_and_better_where_one_is_weak() {
         // Evidence from either sensor is always fused into an estimate.
         let most = tricp.estimated.max(sift.estimated);
         check(fused.estimated >= most, format!("fused {} steps < {most}", fused.estimated));
-        // No worse than the better single sensor, on Tz and on θ. Measured (2 seeds, 40 steps
-        // a regime): fusion 0.26 / 0.84 / 0.46 mm and 0.032 / 0.137 / 0.067° against the
-        // better sensor's 0.49 / 0.78 / 0.49 mm and 0.067 / 0.145 / 0.067°; with the paper's
-        // biased models the fusion's Tz is 13.3 / 13.4 / 7.0 mm and fails here.
-        for (k, unit, slack) in [(0, "mm", 0.2), (2, "°", 0.01)] {
+        // Against the better single sensor, on Tz and on θ, with no slack: the fused mean
+        // |error| over the better sensor's, bounded near what is measured. Measured 2026-12-23
+        // (2 seeds, 40 steps a regime), fusion against the better sensor: normal lab 0.2413 vs
+        // 0.3315 mm (ratio 0.728) and 0.0302 vs 0.0668° (0.451); few SIFT features 0.2868 vs
+        // 0.3100 mm (0.925) and 0.06568 vs 0.06568° (1.0001: the fusion is a hair worse than
+        // TrICP on θ there; SIFT's few matches add nothing to TrICP's θ, and the fusion is its
+        // equal, not better); small laser overlap 0.4409 vs 0.4925 mm (0.895) and 0.0661 vs
+        // 0.0668° (0.989). With the paper's biased models the fusion's Tz is 13.5 / 14.8 /
+        // 7.3 mm.
+        let max_ratio: [f64; 2] = match regime.name {
+            "normal lab" => [0.85, 0.6],
+            "few SIFT features" => [0.97, 1.001],
+            _ => [0.95, 1.0],
+        };
+        for (i, (k, unit)) in [(0, "mm"), (2, "°")].into_iter().enumerate() {
             let best = tricp.mean_abs[k].min(sift.mean_abs[k]);
-            let limit = 1.1 * best + slack;
+            let ratio = fused.mean_abs[k] / best;
+            println!(
+                "{name}: fused mean |{}| {:.5} {unit} against the better sensor's {best:.5}: \
+                 ratio {ratio:.4}",
+                ["Tz", "Ty", "θ"][k],
+                fused.mean_abs[k]
+            );
+            let limit = max_ratio[i];
             check(
-                fused.mean_abs[k] <= limit,
+                ratio <= limit,
                 format!(
-                    "fused mean |{}| {:.3} {unit} > {limit:.3} (TrICP {:.3}, SIFT {:.3})",
+                    "fused mean |{}| {:.5} {unit} is {ratio:.4} × the better sensor's (TrICP \
+                     {:.5}, SIFT {:.5}), above {limit}",
                     ["Tz", "Ty", "θ"][k],
                     fused.mean_abs[k],
                     tricp.mean_abs[k],
                     sift.mean_abs[k]
+                ),
+            );
+        }
+        // Regression bounds at about three times the README's table (measured 2026-12-23,
+        // mean |Tz| mm, mean |θ| °): the fusion in every regime, and each sensor where it is
+        // not the weak one (lab: TrICP 0.33 / 0.071, SIFT 0.49 / 0.067, fusion 0.24 / 0.030;
+        // few features: TrICP 0.31 / 0.066, fusion 0.29 / 0.066; small overlap: SIFT
+        // 0.49 / 0.067, fusion 0.44 / 0.066).
+        let bounds: &[(&str, &Row, [f64; 2])] = match regime.name {
+            "normal lab" => &[
+                ("TrICP", tricp, [1.0, 0.2]),
+                ("SIFT", sift, [1.5, 0.2]),
+                ("fusion", fused, [0.75, 0.09]),
+            ],
+            "few SIFT features" => &[("TrICP", tricp, [1.0, 0.2]), ("fusion", fused, [0.9, 0.2])],
+            _ => &[("SIFT", sift, [1.5, 0.2]), ("fusion", fused, [1.3, 0.2])],
+        };
+        for (label, r, [tz, th]) in bounds {
+            check(
+                r.mean_abs[0] <= *tz && r.mean_abs[2] <= *th,
+                format!(
+                    "{label}: mean |Tz| {:.3} mm, |θ| {:.4}° above {tz} mm / {th}°",
+                    r.mean_abs[0], r.mean_abs[2]
                 ),
             );
         }
