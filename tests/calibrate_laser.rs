@@ -86,6 +86,10 @@ fn plane_error(got: &LaserPlane, want: &LaserPlane) -> (f64, f64) {
 /// for the corner detector's and the stripe extractor's errors on real images.
 const NORMAL_DEG_TOL: f64 = 0.2;
 const DISTANCE_MM_TOL: f64 = 1.0;
+/// Regression bounds for these very views, about 3× what is measured (2026-12-23: the normal
+/// off by 0.0038°, the distance by 0.048 mm; BENCHMARKS.md's 0.004° and 0.05 mm).
+const MEASURED_NORMAL_DEG_TOL: f64 = 0.012;
+const MEASURED_DISTANCE_MM_TOL: f64 = 0.15;
 
 #[test]
 fn recovers_the_laser_plane_from_simulated_board_views() {
@@ -102,6 +106,10 @@ fn recovers_the_laser_plane_from_simulated_board_views() {
         report.rms_mm, report.line_spread_mm, report.rejected
     );
     assert!(angle < NORMAL_DEG_TOL && dist < DISTANCE_MM_TOL, "{angle}° {dist} mm");
+    assert!(
+        angle < MEASURED_NORMAL_DEG_TOL && dist < MEASURED_DISTANCE_MM_TOL,
+        "{angle}° {dist} mm"
+    );
 }
 
 #[test]

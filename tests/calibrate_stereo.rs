@@ -99,6 +99,9 @@ const PRINCIPAL_PX_TOL: f64 = 2.5;
 const K1_TOL: f64 = 0.006;
 const K2_TOL: f64 = 0.01;
 const BASELINE_REL_TOL: f64 = 0.005;
+/// Regression bound on the baseline, about 3× what is measured (2026-12-23: 119.9996 mm
+/// against 120, 0.00037 mm off; BENCHMARKS.md's figure). The relative bound above is 0.6 mm.
+const BASELINE_MM_TOL: f64 = 0.0012;
 const ROTATION_DEG_TOL: f64 = 0.15;
 
 #[test]
@@ -137,12 +140,13 @@ fn recovers_the_rig_from_simulated_chessboard_views() {
     let rot_err = (got.right_from_left().rotation.inverse() * want.right_from_left().rotation)
         .angle()
         .to_degrees();
-    println!("baseline {b:.4} / {b_true:.4} mm, rotation error {rot_err:.4}°");
+    println!("baseline {b:.5} / {b_true:.5} mm, rotation error {rot_err:.4}°");
     println!(
         "rms left {:.3} right {:.3} stereo {:.3} px, rectified rows {:.3} px",
         report.rms_left_px, report.rms_right_px, report.rms_stereo_px, report.rectified_row_rms_px
     );
     assert!((b / b_true - 1.0).abs() < BASELINE_REL_TOL, "baseline {b} vs {b_true}");
+    assert!((b - b_true).abs() < BASELINE_MM_TOL, "baseline {b} vs {b_true}");
     assert!(rot_err < ROTATION_DEG_TOL, "rotation off by {rot_err}°");
     assert!(!got.rectified);
     assert!(report.rejected.is_empty(), "{:?}", report.rejected);
