@@ -9,10 +9,10 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use dsloc::dataset::euroc::{write_folder, EurocStereo};
-use dsloc::vision::{vision_step, Rectifier, StereoView, VisionParams};
+use dsloc::vision::{vision_step, Descriptor, Rectifier, StereoView, VisionParams};
 use dsloc_hal::geometry::wrap_angle;
 use dsloc_hal::sim::raycast::RayCaster;
-use dsloc_hal::sim::stereo::StereoSimParams;
+use dsloc_hal::sim::stereo::{render_stereo, StereoSimParams};
 use dsloc_hal::sim::unrectified::render_unrectified_stereo;
 use dsloc_hal::sim::world::World;
 use dsloc_hal::{Intrinsics, Pose2, StereoCalibration};
@@ -126,37 +126,94 @@ fn a_generated_euroc_folder_rectifies_and_gives_the_motion() {
 
 #[test]
 fn the_rectified_and_the_distorted_cameras_agree_on_the_landmarks() {
-    // The same scene through the simulator's rectified pair and through the distorted
-    // EuRoC-like pair: after rectification both see the landmarks at the same places.
+    // The same scene through the simulator's rectified pair (the default rig, used as it
+    // arrives) and through the distorted EuRoC-like pair (remapped by the rectifier): both see
+    // the landmarks where the world has them, and a landmark both pairs see (the same SIFT
+    // descriptor) is at the same place in both.
     let world =
         World::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("config/worlds/lab.toml")).unwrap();
     let sim = StereoSimParams { noise_sigma: 0.0, ..StereoSimParams::default() };
-    let calib = euroc_like_rig();
     let params = VisionParams::default();
-    let rectifier = Rectifier::new(&calib, &params.rectify).unwrap();
     let pose = Pose2::new(100.0, 0.0, 0.2);
-    let (left, right) = render_unrectified_stereo(&world, &calib, &sim, &pose, 0).unwrap();
-    let frame = dsloc_hal::StereoFrame {
-        meta: Default::default(),
-        right_stamp: Default::default(),
-        left,
-        right,
-    };
-    let view = dsloc::vision::stereo_view(&frame, &rectifier, &params).unwrap();
-    // Each landmark's depth against the ray cast of the same left pixel's ray in the world.
+    let distorted = euroc_like_rig();
+    let rectified = dsloc_hal::sim::default_rig().stereo;
+    assert!(rectified.rectified && !distorted.rectified);
     let to_map = |p: &Vector3<f64>| {
         let [z, y] = pose.transform_point([p.x, p.y]);
         Vector3::new(z, y, p.z)
     };
-    let origin = to_map(&rectifier.rig().robot_from_rectified.translation.vector);
-    let caster = RayCaster::new(&world, origin);
-    let mut rel = Vec::new();
-    for l in &view.landmarks {
-        let p = to_map(&l.position_mm);
-        let Some(hit) = caster.cast(&(p - origin).normalize()) else { continue };
-        rel.push(((p - origin).norm() - hit.distance_mm).abs() / hit.distance_mm);
+    // A pair's landmarks in the map frame, and each one's range error against the ray cast of
+    // its direction from the rectified left camera's centre, relative to the range.
+    let landmarks = |calib: &StereoCalibration, remaps: bool| {
+        let rectifier = Rectifier::new(calib, &params.rectify).unwrap();
+        assert_eq!(rectifier.remaps(), remaps);
+        let (left, right) = if calib.rectified {
+            render_stereo(&world, calib, &sim, &pose, 0).unwrap()
+        } else {
+            render_unrectified_stereo(&world, calib, &sim, &pose, 0).unwrap()
+        };
+        let frame = dsloc_hal::StereoFrame {
+            meta: Default::default(),
+            right_stamp: Default::default(),
+            left,
+            right,
+        };
+        let view = dsloc::vision::stereo_view(&frame, &rectifier, &params).unwrap();
+        let origin = to_map(&rectifier.rig().robot_from_rectified.translation.vector);
+        let caster = RayCaster::new(&world, origin);
+        let mut rel = Vec::new();
+        for l in &view.landmarks {
+            let p = to_map(&l.position_mm);
+            let Some(hit) = caster.cast(&(p - origin).normalize()) else { continue };
+            rel.push(((p - origin).norm() - hit.distance_mm).abs() / hit.distance_mm);
+        }
+        let seen: Vec<(Vector3<f64>, Descriptor)> =
+            view.landmarks.iter().map(|l| (to_map(&l.position_mm), l.descriptor)).collect();
+        (seen, rel, origin)
+    };
+    let (d_seen, d_rel, origin) = landmarks(&distorted, true);
+    let (r_seen, r_rel, _) = landmarks(&rectified, false);
+    let (d50, r50) = (quantile(&d_rel, 0.5), quantile(&r_rel, 0.5));
+    println!(
+        "distorted pair: {} landmarks, relative range error p50 {d50:.4}; rectified pair: {} \
+         landmarks, p50 {r50:.4}",
+        d_seen.len(),
+        r_seen.len()
+    );
+    // Measured 2026-12-23: 734 landmarks, range error p50 0.0016 of the range through the
+    // distorted pair; 549, p50 0.0008 through the rectified one.
+    assert!(d_rel.len() > 100 && d50 < 0.005, "distorted: {} landmarks, p50 {d50}", d_rel.len());
+    assert!(r_rel.len() > 100 && r50 < 0.005, "rectified: {} landmarks, p50 {r50}", r_rel.len());
+    // The landmarks both see: each distorted-pair landmark's nearest rectified-pair descriptor,
+    // when it passes Lowe's ratio test (0.7), and how far apart the two positions are,
+    // relative to the range.
+    let dist2 = |a: &Descriptor, b: &Descriptor| -> f32 {
+        a.iter().zip(b.iter()).map(|(x, y)| (x - y) * (x - y)).sum()
+    };
+    let mut apart = Vec::new();
+    for (p, d) in &d_seen {
+        let mut best = [(f32::INFINITY, 0usize); 2];
+        for (j, (_, e)) in r_seen.iter().enumerate() {
+            let d2 = dist2(d, e);
+            if d2 < best[0].0 {
+                best = [(d2, j), best[0]];
+            } else if d2 < best[1].0 {
+                best[1] = (d2, j);
+            }
+        }
+        if best[0].0 < 0.49 * best[1].0 {
+            let q = r_seen[best[0].1].0;
+            apart.push((p - q).norm() / (p - origin).norm());
+        }
     }
-    let p50 = quantile(&rel, 0.5);
-    println!("{} landmarks, relative range error p50 {:.4}", view.landmarks.len(), p50);
-    assert!(rel.len() > 100 && p50 < 0.01, "{} landmarks, p50 {p50}", rel.len());
+    let (a50, a90) = (quantile(&apart, 0.5), quantile(&apart, 0.9));
+    println!(
+        "{} landmarks in both pairs (by descriptor): apart by {a50:.4} (p50), {a90:.4} (p90) of \
+         the range",
+        apart.len()
+    );
+    // Measured 2026-12-23: 329 landmarks in both, 0.0020 (p50) and 0.0082 (p90) of the range
+    // apart (at 2 m: 4 mm).
+    assert!(apart.len() >= 100, "{} landmarks in both pairs", apart.len());
+    assert!(a50 < 0.006, "the same landmarks {a50} of the range apart (p50)");
 }
