@@ -52,8 +52,15 @@ fn bad_evidence_is_named() {
     ));
 }
 
+/// The spread is the fused standard deviation against each sensor's fused alone (its model
+/// and U, one source). Consonant evidence multiplies the contours: the spread is below both
+/// sensors', their precisions added. With singletons the cross terms m1(c)·U2 + U1·m2(c)
+/// outweigh the product m1(c)·m2(c) on a fine candidate line, so the combined masses are a
+/// mixture of the two sensors' and the spread lies between the sharper's and the wider's
+/// (measured 2026-12-23: Tz 8.09 mm against 5.93 and 9.88 mm alone; consonant 5.75 against
+/// 6.71 and 11.18): smaller than the wider sensor's only.
 #[test]
-fn agreeing_sensors_give_the_agreed_move_with_a_smaller_spread() {
+fn agreeing_sensors_give_the_agreed_move_with_a_smaller_spread_than_the_wider_sensor() {
     for assignment in [Assignment::Singletons, Assignment::Consonant] {
         let p = assigned(assignment);
         // Both estimates carry their paper biases on top of a true 500 mm, 0.3° move.
@@ -68,7 +75,28 @@ fn agreeing_sensors_give_the_agreed_move_with_a_smaller_spread() {
         assert!(f.tz.frame_mass < 0.2, "{assignment:?}");
         assert!(f.tz.winner_mass > 0.0 && (0.0..1.0).contains(&k), "{assignment:?}");
         let sd = f.covariance[(0, 0)].sqrt();
-        assert!(sd > 1.0 && sd < 10.0, "{assignment:?}: Tz sd {sd} between 6 and 10 mm");
+        assert!(sd > 1.0 && sd < 10.0, "{assignment:?}: Tz sd {sd} between 1 and 10 mm");
+        let alone = |e: Evidence| fuse(&[e], MoveKind::Translation, &p).unwrap().covariance;
+        let (cl, cv) = (alone(laser), alone(vision));
+        for (k, axis) in [(0, "Tz"), (2, "θ")] {
+            let (fused, a, b) = (f.covariance[(k, k)].sqrt(), cl[(k, k)].sqrt(), cv[(k, k)].sqrt());
+            let (sharper, wider) = (a.min(b), a.max(b));
+            let what = format!("{assignment:?} {axis}: fused sd {fused}, alone {a} and {b}");
+            assert!(fused < wider, "{what}");
+            let expected = match assignment {
+                // Precisions add.
+                Assignment::Consonant => {
+                    assert!(fused < sharper, "{what}");
+                    1.0 / (1.0 / (a * a) + 1.0 / (b * b)).sqrt()
+                }
+                // A mixture of the two, equally weighted at equal U.
+                Assignment::Singletons => {
+                    assert!(fused > sharper, "{what}: now below the sharper sensor's");
+                    ((a * a + b * b) / 2.0).sqrt()
+                }
+            };
+            assert!((fused / expected - 1.0).abs() < 0.1, "{what}: expected about {expected}");
+        }
     }
 }
 
