@@ -86,6 +86,10 @@ fn recovers_the_laser_cameras_intrinsics_from_its_laser_off_views() {
     let report = calibrate_camera_dir(&laser_dir().join("off"), &laser_params()).unwrap();
     let want = dsloc_hal::sim::default_rig().laser.intrinsics;
     check(&report.intrinsics, &want, [0.005, 4.0, 0.015, 0.045]);
+    // The focal length's bound above is 10× what is measured (2026-12-23: fx −0.051 %, fy
+    // −0.015 %; cx −1.47 px, k1 0.0042, k2 0.014 off, whose bounds are about 3× already):
+    // a regression bound at 3×.
+    check(&report.intrinsics, &want, [0.0015, 4.0, 0.015, 0.045]);
     assert_eq!(report.views.len(), 8, "{:?}", report.rejected);
     assert!(report.rms_px < 0.2, "RMS {} px", report.rms_px);
     assert!(report.sigma_px.iter().all(|s| s.is_finite() && *s > 0.0 && *s < 5.0));
@@ -115,7 +119,7 @@ fn the_fragment_loads_as_the_laser_cameras_intrinsics() {
 }
 
 /// Measured: fx, fy within 0.2 %, cx, cy within 0.2 px, k1, k2 within 0.002 of the rectified
-/// left camera.
+/// left camera (bounded at the outer tolerances of the chessboard, then at about 3×).
 #[test]
 fn recovers_a_stereo_camera_from_charuco_views() {
     let rig = dsloc_hal::sim::default_rig().stereo;
@@ -132,6 +136,9 @@ fn recovers_a_stereo_camera_from_charuco_views() {
     let params = CameraCalibParams::new(Target { pattern, ..Target::chessboard(9, 6, 50.0) });
     let report = calibrate_camera_dir(&dir.join("left"), &params).unwrap();
     check(&report.intrinsics, &rig.left, [0.005, 3.0, 0.01, 0.03]);
+    // Regression bounds at about 3× what is measured (2026-12-23: fx −0.157 %, fy −0.180 %,
+    // cx 0.02 px, cy −0.12 px, k1 −0.0016, k2 −0.0015).
+    check(&report.intrinsics, &rig.left, [0.005, 0.4, 0.005, 0.005]);
     assert_eq!(report.views.len(), 12, "{:?}", report.rejected);
 }
 

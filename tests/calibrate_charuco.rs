@@ -108,8 +108,9 @@ fn params() -> StereoCalibParams {
     StereoCalibParams { pattern: charuco(), ..StereoCalibParams::new(COLS, ROWS, SQUARE_MM) }
 }
 
-/// Tolerances as for the chessboard (tests/calibrate_stereo.rs): measured here fx, fy within
-/// 0.1 %, the principal point within 0.5 px, the baseline within 0.05 %.
+/// Tolerances as for the chessboard (tests/calibrate_stereo.rs): measured here (2026-12-23)
+/// fx, fy within 0.19 %, the principal point within 0.8 px, the baseline 119.747 mm (0.21 %);
+/// the bounds are 2.4–3.1× those.
 #[test]
 fn recovers_the_rig_from_charuco_views() {
     let dir = temp_dir("good");

@@ -117,7 +117,12 @@ fn the_left_cameras_mount_is_recovered() {
         &params(ExtrinsicsCamera::Left),
     )
     .unwrap();
-    check(&report, &dsloc_hal::sim::default_rig().stereo.left_mount, "left");
+    let truth = dsloc_hal::sim::default_rig().stereo.left_mount;
+    check(&report, &truth, "left");
+    // The angle's tolerance is 6× what is measured for the left camera (0.031°): a regression
+    // bound at 3× (2026-12-23: 0.59 mm, 0.031°; the position's tolerance is 3.4× already).
+    let (mm, deg) = mount_error(&report.mount, &truth);
+    assert!(deg < 0.1, "left: {mm} mm, {deg}°");
 }
 
 #[test]
@@ -253,6 +258,9 @@ fn the_left_cameras_mount_is_recovered_from_a_charuco_board() {
     let charuco_params = ExtrinsicsParams { pattern, ..params(camera) };
     let report = calibrate_extrinsics_dir(&dir, camera, &charuco_params).unwrap();
     check(&report, &calib.left_mount, "left, ChArUco");
+    // Regression bound on the angle at 3× what is measured (2026-12-23: 0.05°).
+    let (mm, deg) = mount_error(&report.mount, &calib.left_mount);
+    assert!(deg < 0.15, "left, ChArUco: {mm} mm, {deg}°");
     // Taken for a chessboard it is found, its corners pulled by the markers (0.88 px RMS, the
     // mount 7 mm and 0.45° off, within the 1 px limit): refused instead, naming the option.
     let e = calibrate_extrinsics_dir(&dir, camera, &params(camera)).unwrap_err();
