@@ -113,6 +113,9 @@ fn the_lab_route_is_driven_closed_loop_and_replays_bit_for_bit() {
         dz.iter().cloned().fold(0.0, f64::max)
     );
     assert!(mz < 1.0 && mth < 0.1, "{mz} mm {mth}°");
+    // Regression bound at about 3× what is measured (2026-12-23: median 0.24 mm, 0.009°;
+    // drift 22.5 mm, 0.52°, which the bound above holds at 2.7× and 2.9×).
+    assert!(mz < 0.75 && mth < 0.03, "{mz} mm {mth}°");
     assert!(
         dz.iter().all(|&e| e < 20.0),
         "a step off by {:?} mm",
