@@ -1,18 +1,44 @@
 //! Rendering cost of one simulated capture: the stereo pair and the laser frame (laser-on and
-//! laser-off), 640 × 480, in the lab world at the start pose.
+//! laser-off), 640 × 480, in the lab world at the start pose; and one stereo pair alone three
+//! ways: the default (rectified) rig, a distorted EuRoC-like rig rendered through its virtual
+//! rectified cameras and then distorted (`render_unrectified_stereo`), and that virtual rig
+//! rendered directly (`render_stereo` on `virtual_rectified`).
 #![allow(clippy::expect_used)]
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use dsloc_hal::geometry::Pose2;
+use dsloc_hal::geometry::{Intrinsics, Pose2, StereoCalibration};
 use dsloc_hal::sim::laser::{render_laser, LaserSimParams};
 use dsloc_hal::sim::stereo::{render_stereo, StereoSimParams};
+use dsloc_hal::sim::unrectified::{render_unrectified_stereo, virtual_rectified};
 use dsloc_hal::sim::world::World;
+use nalgebra::{UnitQuaternion, Vector3};
 use std::hint::black_box;
 use std::path::PathBuf;
 
-fn bench_render(c: &mut Criterion) {
+/// The distorted rig of `hal/tests/sim_unrectified.rs`: fx ≈ fy ≈ 480 with strong barrel
+/// distortion, the right camera rotated by (0.5°, 0.3°, 0.2°) and centred 120 mm to the right.
+fn distorted_rig() -> StereoCalibration {
+    let mut calib = dsloc_hal::sim::default_rig().stereo;
+    let distortion = [-0.28, 0.07, 0.0002, 0.00002, 0.0];
+    calib.left =
+        Intrinsics { fx: 480.0, fy: 481.0, cx: 318.5, cy: 243.0, distortion, ..calib.left };
+    calib.right =
+        Intrinsics { fx: 478.0, fy: 479.5, cx: 322.0, cy: 238.5, distortion, ..calib.left };
+    let r = Vector3::new(0.5f64, 0.3, 0.2).map(f64::to_radians);
+    let t = -(UnitQuaternion::from_scaled_axis(r) * Vector3::new(120.0, 0.0, 0.0));
+    calib.rotation_right_from_left = r.into();
+    calib.translation_right_from_left_mm = t.into();
+    calib.rectified = false;
+    calib
+}
+
+fn lab() -> World {
     let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../config/worlds/lab.toml");
-    let world = World::load(&path).expect("the lab world loads");
+    World::load(&path).expect("the lab world loads")
+}
+
+fn bench_render(c: &mut Criterion) {
+    let world = lab();
     let rig = dsloc_hal::sim::default_rig();
     let (laser, stereo) = (LaserSimParams::default(), StereoSimParams::default());
     let pose = Pose2::default();
@@ -27,5 +53,30 @@ fn bench_render(c: &mut Criterion) {
     });
 }
 
-criterion_group!(benches, bench_render);
+fn bench_stereo_pair(c: &mut Criterion) {
+    let world = lab();
+    let rig = dsloc_hal::sim::default_rig().stereo;
+    let distorted = distorted_rig();
+    let virt = virtual_rectified(&distorted).expect("the distorted rig has a virtual camera");
+    let (params, pose) = (StereoSimParams::default(), Pose2::default());
+    let mut group = c.benchmark_group("stereo_pair");
+    group.bench_function("rectified_640x480", |b| {
+        b.iter(|| black_box(render_stereo(&world, &rig, &params, &pose, 0).expect("rectified")))
+    });
+    let name = format!("virtual_{}x{}", virt.left.width, virt.left.height);
+    group.bench_function(name.as_str(), |b| {
+        b.iter(|| black_box(render_stereo(&world, &virt, &params, &pose, 0).expect("virtual")))
+    });
+    group.bench_function("unrectified_640x480", |b| {
+        b.iter(|| {
+            black_box(
+                render_unrectified_stereo(&world, &distorted, &params, &pose, 0)
+                    .expect("unrectified"),
+            )
+        })
+    });
+    group.finish();
+}
+
+criterion_group!(benches, bench_render, bench_stereo_pair);
 criterion_main!(benches);

@@ -9,7 +9,6 @@ use dsloc_hal::GrayImage;
 use nalgebra::{Point3, UnitQuaternion, Vector2, Vector3};
 use std::fmt::Write as _;
 use std::path::Path;
-use std::time::Instant;
 
 fn lab() -> World {
     World::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("../config/worlds/lab.toml")).unwrap()
@@ -117,10 +116,8 @@ fn features_land_where_the_distorted_rotated_model_puts_them() {
         ..Default::default()
     };
     println!("virtual camera: {:?}", virtual_rectified(&calib).unwrap().left);
-    let start = Instant::now();
     let (left, right) =
         render_unrectified_stereo(&world, &calib, &params, &Pose2::default(), 0).unwrap();
-    println!("one 640x480 unrectified pair: {:.1} ms", start.elapsed().as_secs_f64() * 1e3);
     let rfl = calib.right_from_left();
     let c_r = rfl.inverse() * Point3::origin();
     // The predictions the test must tell apart from the truth: no distortion, rotation inverted.
@@ -188,28 +185,4 @@ fn unusable_calibrations_are_refused_with_a_reason() {
     let wide = Intrinsics { fx: 20.0, fy: 20.0, distortion: [0.0; 5], ..good.left };
     let e = render(&StereoCalibration { left: wide, ..good });
     assert!(e.contains("virtual camera"), "{e}");
-}
-
-#[test]
-fn time_one_pair() {
-    // Rough numbers for the report only (other tests may run alongside); nothing is asserted.
-    let (world, rig) = (lab(), dsloc_hal::sim::default_rig().stereo);
-    let (calib, params, pose) = (distorted_rig(), StereoSimParams::default(), Pose2::default());
-    let time = |f: &dyn Fn()| {
-        let start = Instant::now();
-        for _ in 0..5 {
-            f();
-        }
-        start.elapsed().as_secs_f64() * 1e3 / 5.0
-    };
-    let rectified = time(&|| drop(render_stereo(&world, &rig, &params, &pose, 0).unwrap()));
-    let virt = virtual_rectified(&calib).unwrap();
-    let virtual_pair = time(&|| drop(render_stereo(&world, &virt, &params, &pose, 0).unwrap()));
-    let unrectified =
-        time(&|| drop(render_unrectified_stereo(&world, &calib, &params, &pose, 0).unwrap()));
-    println!(
-        "lab, one pair: rectified 640x480 {rectified:.1} ms, virtual {}x{} {virtual_pair:.1} ms, \
-         unrectified 640x480 {unrectified:.1} ms",
-        virt.left.width, virt.left.height
-    );
 }
