@@ -18,6 +18,7 @@ pub mod heap;
 pub mod ipc;
 pub mod laser;
 pub mod map;
+pub mod moves;
 pub mod notify;
 pub mod output;
 pub mod planner;

@@ -55,7 +55,7 @@ pub(super) fn run(args: &CaptureArgs) -> anyhow::Result<()> {
     let moves = args
         .moves
         .iter()
-        .map(|m| crate::daemon::parse_move(m).map_err(|e| anyhow::anyhow!("--moves: {e}")))
+        .map(|m| crate::moves::parse_move(m).map_err(|e| anyhow::anyhow!("--moves: {e}")))
         .collect::<anyhow::Result<Vec<Move>>>()?;
     let config = Config::load_for(&args.config, Purpose::Capture)?;
     let dir = &args.calibration;

@@ -4,11 +4,13 @@
 //! Loading is strict: unknown keys are errors, and every problem is reported with its key path
 //! and the reason, so a user can fix the file in one pass.
 
+mod daemon;
 mod error;
 mod include;
 mod robot;
 mod validate;
 
+pub use daemon::{DaemonParams, RouteParams, Waypoint};
 pub use error::{ConfigError, Problem};
 
 use dsloc_hal::serial::SerialConfig;
@@ -36,7 +38,7 @@ pub struct Config {
     pub map: crate::map::MapParams,
     pub planner: crate::planner::PlannerParams,
     pub safety: crate::safety::SafetyParams,
-    pub daemon: crate::daemon::DaemonParams,
+    pub daemon: DaemonParams,
     /// Where the file was read from; relative paths inside it are relative to its folder.
     #[serde(skip)]
     pub source: Option<PathBuf>,

@@ -33,7 +33,7 @@ pub(super) fn validate(c: &Config) -> Vec<Problem> {
     p.extend(c.safety.validate("safety"));
     p.extend(c.daemon.validate("daemon"));
     for (i, m) in c.daemon.route.moves.iter().enumerate() {
-        let checked = crate::daemon::parse_move(m)
+        let checked = crate::moves::parse_move(m)
             .and_then(|mv| crate::planner::check_move(&mv, &c.planner).map_err(|e| e.to_string()));
         if let Err(e) = checked {
             p.add(&format!("daemon.route.moves[{i}]"), e);

@@ -1,7 +1,8 @@
 //! The goals the robot pursues, in order: the configured route, then goals received on
 //! `dsloc/goal`. The planner turns the current goal into the next move from each fused pose.
 
-use super::params::{parse_move, RouteParams};
+use crate::config::RouteParams;
+use crate::moves::parse_move;
 use crate::planner::{next_move, Plan, PlannerParams};
 use dsloc_hal::{Move, Pose2};
 use std::collections::VecDeque;

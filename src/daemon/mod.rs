@@ -5,19 +5,18 @@ mod capture;
 mod goal_request;
 mod localizer;
 mod mission;
-mod params;
 mod replay;
 mod report;
 mod run;
 mod supervisor;
 
+pub use crate::config::{DaemonParams, RouteParams, Waypoint};
 pub use capture::CaptureStartError;
 pub use goal_request::{
     check_goal_request, refusal_note, refusal_reason, GoalCommand, GoalRefused,
 };
 pub use localizer::{gated_evidence, step_evidence, Frames, Localized, Localizer, StepEvidence};
 pub use mission::{Goal, Mission, Next};
-pub use params::{parse_move, DaemonParams, RouteParams, Waypoint};
 pub use replay::{
     count_steps, replay, ReplayError, ReplaySummary, ReplayedStep, REANCHOR_TOPIC, STEP_TOPIC,
 };

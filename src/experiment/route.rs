@@ -1,7 +1,7 @@
 //! The moves of an experiment's route, and the odometry a slipping base reports for them.
 
 use super::ExperimentError;
-use crate::daemon::parse_move;
+use crate::moves::parse_move;
 use dsloc_hal::{Move, Pose2};
 use rand::Rng;
 

@@ -216,7 +216,7 @@ pub(in crate::cli) fn sim_sequence(args: &SimSequenceArgs) -> anyhow::Result<()>
     } else {
         args.moves
             .iter()
-            .map(|m| crate::daemon::parse_move(m).map_err(|e| anyhow::anyhow!("--moves: {e}")))
+            .map(|m| crate::moves::parse_move(m).map_err(|e| anyhow::anyhow!("--moves: {e}")))
             .collect::<anyhow::Result<_>>()?
     };
     let (sigma_mm, sigma_deg) = parse_pair("--odometry-noise", &args.odometry_noise)?;

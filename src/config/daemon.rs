@@ -1,8 +1,8 @@
-//! `[daemon]`: the loop's goals, timeouts and recovery.
+//! `[daemon]`: the loop's goals, timeouts and recovery (the daemon re-exports these types).
 
 use dsloc_hal::problems::Problems;
 use dsloc_hal::serial::CONTROLLER_WATCHDOG_MS;
-use dsloc_hal::{Move, Pose2};
+use dsloc_hal::Pose2;
 use serde::{Deserialize, Serialize};
 
 /// `[daemon]` in the configuration.
@@ -85,22 +85,6 @@ impl Waypoint {
     pub fn goal(&self) -> (Pose2, bool) {
         let theta = self.theta_deg.unwrap_or(0.0).to_radians();
         (Pose2::new(self.z_mm, self.y_mm, theta), self.theta_deg.is_some())
-    }
-}
-
-/// A move written as "T<mm>" or "R<degrees>".
-pub fn parse_move(s: &str) -> Result<Move, String> {
-    let s = s.trim();
-    let value = |rest: &str| {
-        rest.parse::<f64>()
-            .ok()
-            .filter(|v| v.is_finite())
-            .ok_or_else(|| format!("move {s:?}: expected T<mm> or R<degrees>, e.g. T500 or R-30"))
-    };
-    match s.split_at_checked(1) {
-        Some(("T", rest)) => Ok(Move::Translate { mm: value(rest)? }),
-        Some(("R", rest)) => Ok(Move::Rotate { rad: value(rest)?.to_radians() }),
-        _ => Err(format!("move {s:?}: expected T<mm> or R<degrees>, e.g. T500 or R-30")),
     }
 }
 
