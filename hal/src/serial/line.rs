@@ -1,6 +1,6 @@
 //! Splits a byte stream into protocol lines with bounded memory.
 
-use super::protocol::{ProtocolError, MAX_LINE};
+use super::wire::{ProtocolError, MAX_LINE};
 
 /// Collects bytes into lines. Lines longer than [`MAX_LINE`] are reported once and discarded
 /// up to the next `$` or LF; the buffer never holds more than `MAX_LINE` bytes.

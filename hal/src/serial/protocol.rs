@@ -1,47 +1,17 @@
 //! The wheel controller line protocol (docs/wheel-protocol.md): a pure encoder and parser.
-//! Nothing here does I/O, and no byte input makes it panic.
+//! Nothing here does I/O, and no byte input makes it panic. The framing and [`ProtocolError`]
+//! are in `wire.rs`, re-exported here.
 
-pub use super::wire::{check_line, checksum, frame_line, salvage_seq};
+pub use super::wire::{check_line, checksum, frame_line, salvage_seq, ProtocolError, MAX_LINE};
 use super::wire::{clean_text, parse_decimal, parse_seq, parse_u64, text_room};
 use std::fmt::Write as _;
 
-/// Longest line, CR LF included.
-pub const MAX_LINE: usize = 82;
 /// The largest translation the controller accepts, in mm.
 pub const MAX_TRANSLATE_MM: f64 = 2000.0;
 /// The largest rotation the controller accepts, in rad: π rounded up to the wire's 4 decimals,
 /// so that a command of ±π passes.
 #[allow(clippy::approx_constant)]
 pub const MAX_ROTATE_RAD: f64 = 3.1416;
-
-/// Why a line is not a valid protocol line.
-#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
-pub enum ProtocolError {
-    /// The line does not have the expected shape; says what was expected.
-    #[error("syntax: expected {expected}")]
-    Syntax { expected: &'static str },
-    /// The line ended (or a new `$` began) before the checksum was complete.
-    #[error("truncated line")]
-    Truncated,
-    /// The checksum does not match the payload: `expected` is computed, `found` was sent.
-    #[error("bad checksum: computed {expected:02X}, line says {found:02X}")]
-    BadChecksum { expected: u8, found: u8 },
-    /// The line is longer than [`MAX_LINE`]; `len` is the length seen when it was cut.
-    #[error("oversized line: {len} bytes, max {MAX_LINE}")]
-    Oversized { len: usize },
-    /// The mnemonic is not a known command or reply.
-    #[error("unknown command {mnemonic:?}")]
-    UnknownCommand { mnemonic: String },
-    /// A reply carried a seq the host was not waiting for.
-    #[error("reply out of order: expected seq {expected}, got {found}")]
-    OutOfOrder { expected: u32, found: u32 },
-    /// A byte outside printable ASCII, at `position`.
-    #[error("non-ASCII or control byte at {position}")]
-    NonAscii { position: usize },
-    /// A numeric field is not a valid finite number of its kind.
-    #[error("bad number in field {field}")]
-    BadNumber { field: &'static str },
-}
 
 /// A host → controller command.
 #[derive(Debug, Clone, Copy, PartialEq)]

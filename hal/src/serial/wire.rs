@@ -1,6 +1,37 @@
-//! Framing of protocol lines and their fields: checksum, length, numbers, free text.
+//! Framing of protocol lines and their fields: checksum, length, numbers, free text, and
+//! what is wrong with a line. The commands and replies framed so are in `protocol.rs`.
 
-use super::protocol::{ProtocolError, MAX_LINE};
+/// Longest line, CR LF included.
+pub const MAX_LINE: usize = 82;
+
+/// Why a line is not a valid protocol line.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum ProtocolError {
+    /// The line does not have the expected shape; says what was expected.
+    #[error("syntax: expected {expected}")]
+    Syntax { expected: &'static str },
+    /// The line ended (or a new `$` began) before the checksum was complete.
+    #[error("truncated line")]
+    Truncated,
+    /// The checksum does not match the payload: `expected` is computed, `found` was sent.
+    #[error("bad checksum: computed {expected:02X}, line says {found:02X}")]
+    BadChecksum { expected: u8, found: u8 },
+    /// The line is longer than [`MAX_LINE`]; `len` is the length seen when it was cut.
+    #[error("oversized line: {len} bytes, max {MAX_LINE}")]
+    Oversized { len: usize },
+    /// The mnemonic is not a known command or reply.
+    #[error("unknown command {mnemonic:?}")]
+    UnknownCommand { mnemonic: String },
+    /// A reply carried a seq the host was not waiting for.
+    #[error("reply out of order: expected seq {expected}, got {found}")]
+    OutOfOrder { expected: u32, found: u32 },
+    /// A byte outside printable ASCII, at `position`.
+    #[error("non-ASCII or control byte at {position}")]
+    NonAscii { position: usize },
+    /// A numeric field is not a valid finite number of its kind.
+    #[error("bad number in field {field}")]
+    BadNumber { field: &'static str },
+}
 
 /// XOR of the payload bytes.
 pub fn checksum(payload: &[u8]) -> u8 {
