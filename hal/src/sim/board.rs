@@ -11,7 +11,7 @@
 //! centre of the inner-corner grid.
 
 use super::aruco;
-use super::raycast::{Hit, Surface};
+use super::geometry::{Hit, Surface};
 use crate::geometry::Mount;
 use nalgebra::{Matrix3, Vector3};
 use serde::Deserialize;

@@ -5,6 +5,7 @@ pub mod aruco;
 pub mod base;
 pub mod board;
 pub mod controller;
+mod geometry;
 pub mod laser;
 pub mod laser_params;
 mod level;
@@ -19,5 +20,6 @@ pub mod truth;
 pub mod unrectified;
 pub mod world;
 mod world_check;
+mod world_file;
 
 pub use rig::default_rig;

@@ -5,44 +5,13 @@
 //! sorted by their plan distance from the origin, so the search stops at the first face farther
 //! than the best hit so far (often the floor). Points are map `[z, y, up]` in mm.
 
+use super::geometry::point_segment_distance;
+pub use super::geometry::{Hit, Surface};
 use super::world::World;
 use nalgebra::Vector3;
 
 /// Number of azimuth bins (in pseudo-angle, which is monotonic in the angle and cheap).
 const BINS: usize = 720;
-
-/// What a ray hit.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Surface {
-    /// The floor (height 0).
-    Floor,
-    /// A vertical face, by index into [`World::faces`].
-    Face(usize),
-    /// The top cap of a closed object, by index into [`World::objects`].
-    Top(usize),
-    /// The bottom cap of a closed object raised off the floor.
-    Bottom(usize),
-    /// A calibration chessboard, by index into [`World::boards`]; its surface coordinates are
-    /// the board's `(x, y)` from the centre of the corner grid. The cameras see boards and the laser lights them.
-    Board(usize),
-}
-
-/// The nearest intersection of a ray with the world.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Hit {
-    /// Distance from the origin along the (unit) ray, mm.
-    pub distance_mm: f64,
-    /// The hit point, map `[z, y, up]`, mm.
-    pub point: Vector3<f64>,
-    /// The surface hit.
-    pub surface: Surface,
-    /// Surface coordinates: `(s, h)` on a face, map `(z, y)` on the floor and caps.
-    pub s_mm: f64,
-    /// See `s_mm`.
-    pub h_mm: f64,
-    /// |cos| of the angle between the ray and the surface normal.
-    pub cos_incidence: f64,
-}
 
 /// A world prepared for rays from one origin.
 #[derive(Debug)]
@@ -103,14 +72,14 @@ impl<'w> RayCaster<'w> {
         // cut off by the early exit.
         let mut obj_dist = vec![f64::INFINITY; world.objects.len()];
         for f in &world.faces {
-            let d = super::world::point_segment_distance(o, f.a, f.b);
+            let d = point_segment_distance(o, f.a, f.b);
             if let Some(x) = obj_dist.get_mut(f.object) {
                 *x = x.min(d);
             }
         }
         let mut bins: Vec<Vec<Entry>> = vec![Vec::new(); BINS];
         for (i, f) in world.faces.iter().enumerate() {
-            let own = super::world::point_segment_distance(o, f.a, f.b);
+            let own = point_segment_distance(o, f.a, f.b);
             let (wz, wy) = (f.a[0] - o[0], f.a[1] - o[1]);
             let front = f.outward.is_none_or(|n| wz * n[0] + wy * n[1] < 0.0);
             // A back face matters only when a cap can be seen: from above the top or below

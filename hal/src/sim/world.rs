@@ -1,43 +1,14 @@
-//! The simulator's world: a 2.5-D scene of vertical extruded polygons in the map frame.
-//!
-//! A world file is TOML; lengths in mm, points `[z, y]` in the map frame (z forward from the
-//! start pose, y to its left):
-//!
-//! ```toml
-//! name = "lab"                 # free text
-//! sky = 18                     # gray level where a ray meets nothing (optional, default 18)
-//!
-//! [floor]                      # optional texture of the floor (height 0), at map [z, y]
-//! pattern = "blobs"            # "blobs" or "plain"
-//! features_per_m2 = 40
-//! base = 95
-//! contrast = 25
-//!
-//! [[objects]]
-//! name = "north wall"
-//! kind = "wall"                # free label (wall, box, leg, shelf, panel, ...): top-view colour
-//! polygon = [[4500, 2500], [4500, -2500]]
-//! closed = false               # an open polyline, seen from both sides (default true: a solid)
-//! bottom_mm = 0                # default 0
-//! top_mm = 2400
-//! texture = { pattern = "blobs", features_per_m2 = 120, seed = 1, base = 150, contrast = 70 }
-//! faces = [{ edge = 0, texture = { pattern = "plain", base = 200 } }]   # per-face overrides
-//! ```
-//!
-//! Texture keys (all optional): `pattern`, `features_per_m2`, `seed`, `base`, `contrast`,
-//! `gradient`, `blob_min_mm`, `blob_max_mm` (see [`TextureSpec`]). Face `k` of an object is its
-//! edge from point `k` to point `k + 1` (for a closed polygon the last edge returns to point 0);
-//! face coordinates are `s` = mm from point `k` along the edge and `h` = mm above the floor.
-//! A closed object also has a top and (when `bottom_mm > 0`) a bottom cap, textured like its
-//! sides at map `[z, y]`. Unknown keys are errors; after parsing, the world is checked for
-//! degenerate or self-intersecting polygons, `top_mm <= bottom_mm` and non-finite numbers.
-//!
-//! `[[boards]]` tables add calibration chessboards with a full 3-D pose (see
-//! [`BoardSpec`](super::board::BoardSpec)); the cameras see them, the laser does not.
+//! The simulator's world: a 2.5-D scene of vertical extruded polygons in the map frame, read
+//! from a TOML world file (the format: docs/world-format.md) and checked for degenerate or
+//! self-intersecting polygons, `top_mm <= bottom_mm` and non-finite numbers. Each polygon edge
+//! becomes a [`Face`] with its texture; `[[boards]]` add calibration chessboards
+//! ([`BoardSpec`](super::board::BoardSpec)), seen by the cameras and lit by the laser line.
 
-use super::board::{Board, BoardSpec};
-use super::texture::{Texture, TextureSpec};
-use serde::Deserialize;
+use super::board::Board;
+use super::geometry::{point_segment_distance, signed_area};
+use super::texture::Texture;
+use super::world_file::WorldFile;
+pub use super::world_file::{FaceOverride, ObjectSpec};
 use std::path::{Path, PathBuf};
 
 /// Why a world file could not be used.
@@ -74,64 +45,6 @@ pub enum WorldError {
         /// What is wrong.
         reason: String,
     },
-}
-
-/// A per-face texture override.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct FaceOverride {
-    /// The edge index (face `k` runs from point `k` to point `k + 1`).
-    pub edge: usize,
-    /// The texture of that face.
-    pub texture: TextureSpec,
-}
-
-/// One extruded polygon as written in the file.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct ObjectSpec {
-    /// Free text, for messages.
-    pub name: String,
-    /// Free label (wall, box, leg, shelf, panel, ...), used for the top-view colour.
-    pub kind: String,
-    /// Vertices `[z, y]` in mm, map frame.
-    pub polygon: Vec<[f64; 2]>,
-    /// A solid polygon (true, default) or an open polyline seen from both sides.
-    #[serde(default = "default_closed")]
-    pub closed: bool,
-    /// Height of the lower end above the floor, mm.
-    #[serde(default)]
-    pub bottom_mm: f64,
-    /// Height of the upper end above the floor, mm.
-    pub top_mm: f64,
-    /// The texture of every face and of the caps.
-    #[serde(default)]
-    pub texture: TextureSpec,
-    /// Per-face texture overrides.
-    #[serde(default)]
-    pub faces: Vec<FaceOverride>,
-}
-
-fn default_closed() -> bool {
-    true
-}
-
-fn default_sky() -> f64 {
-    18.0
-}
-
-#[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct WorldFile {
-    name: String,
-    #[serde(default = "default_sky")]
-    sky: f64,
-    #[serde(default)]
-    floor: Option<TextureSpec>,
-    #[serde(default)]
-    objects: Vec<ObjectSpec>,
-    #[serde(default)]
-    boards: Vec<BoardSpec>,
 }
 
 /// One vertical face: a polygon edge extruded from `bottom_mm` to `top_mm`.
@@ -287,30 +200,6 @@ impl World {
     pub fn clearance_mm(&self, p: [f64; 2]) -> f64 {
         self.faces.iter().map(|f| point_segment_distance(p, f.a, f.b)).fold(f64::INFINITY, f64::min)
     }
-}
-
-/// The signed area (shoelace formula): positive for a counter-clockwise polygon (z right, y up).
-pub(crate) fn signed_area(poly: &[[f64; 2]]) -> f64 {
-    let n = poly.len();
-    (0..n)
-        .map(|i| {
-            let (a, b) = (poly[i], poly[(i + 1) % n]);
-            a[0] * b[1] - b[0] * a[1]
-        })
-        .sum::<f64>()
-        * 0.5
-}
-
-/// Distance from `p` to the segment `a`–`b`.
-pub(crate) fn point_segment_distance(p: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
-    let (ez, ey) = (b[0] - a[0], b[1] - a[1]);
-    let len2 = ez * ez + ey * ey;
-    let t = if len2 > 0.0 {
-        (((p[0] - a[0]) * ez + (p[1] - a[1]) * ey) / len2).clamp(0.0, 1.0)
-    } else {
-        0.0
-    };
-    (p[0] - a[0] - t * ez).hypot(p[1] - a[1] - t * ey)
 }
 
 fn name_hash(s: &str) -> u64 {

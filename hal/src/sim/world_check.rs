@@ -1,7 +1,8 @@
 //! Validation of a parsed world file: the first problem found, with its key path.
 
+use super::geometry::signed_area;
 use super::texture::TextureSpec;
-use super::world::{signed_area, ObjectSpec};
+use super::world_file::ObjectSpec;
 
 type Problem = (String, String);
 
