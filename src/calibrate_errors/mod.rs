@@ -2,40 +2,8 @@
 //! Steps 3–4: Gaussian error models and the U tables "measured in 60 experiments"), from
 //! simulator trials ([`trials`]) or from a recording with ground truth ([`recording`]).
 //!
-//! # The rule
-//!
-//! A *sample* is one sensor's estimate of one move that is evidence: TrICP converged and
-//! constrains every direction (what Table 1 applies to), SIFT gave a motion (Table 2). Its error
-//! is estimate − truth on Tz (mm), Ty (mm) and θ (°).
-//!
-//! - **Error models** (`[fusion.laser]`, `[fusion.vision]`): [`crate::fusion::ErrorModel::fit`]
-//!   per axis (median, and σ from the median absolute deviation, at least 0.2 mm / 0.01°:
-//!   robust to the tail of wrong matches, which U accounts for) over the *nominal*
-//!   samples: the full laser profile and the world's own texture, the conditions the robot works
-//!   in. The varied conditions below would measure their own failures, not the sensor's usual
-//!   error. With 10 or more samples of each kind of move, the translations and the rotations
-//!   get a model each (`[fusion.laser]` and `[fusion.laser_on_rotation]`, as the paper fitted Tz
-//!   on translations and θ on rotations); with fewer, one model is fitted on all.
-//! - **The gate**: estimates the fusion's validation gate refuses (`[fusion] gate_sigmas` of
-//!   the odometry's model from the move's odometry: false matches) never reach the fusion, so
-//!   they are left out of the models and the tables alike. One wrong match in a dozen moves
-//!   would otherwise make σ a hundred times too large. With the gate off, nothing is left out.
-//! - **Outliers**: a sample whose error lies beyond k = 3 σ of its sensor's model on any axis
-//!   (|e − mean| > 3 σ). The fusion gives a sensor mass 1 − U on the model's Gaussian and U on
-//!   the whole frame; so U is read as the probability that the estimate is *not* described by
-//!   the model, i.e. Shafer's discount rate.
-//! - **U of a bin** = (outliers + 1) / (samples + 2), Laplace's rule of succession (a clean bin
-//!   of n samples gets about 1/n, not 0), and at least 0.05: two sensors then never reach total
-//!   conflict (K ≤ (1 − U₁)(1 − U₂)). Bins: Table 1's rows (0 corners, 1 corner, ≥ 2 corners with
-//!   x ≤ L/2 and with x > L/2; L kept), Table 2's bands of matched features (their edges kept).
-//!   Over the x ≤ L/2 bin the table gives U = (L − x)/L · f: f is fitted so that the bin's mean
-//!   U equals its rate.
-//! - **Shape**: more corners, a longer overlap, more features never give a larger U. Table 1
-//!   is kept in order as no_corner ≥ one_corner ≥ f ≥ 2 · well_overlapped (so U never rises with
-//!   x), Table 2 as band by band down to `above`; violations are pooled (weighted by samples,
-//!   pool-adjacent-violators).
-//! - A bin of fewer than 10 samples keeps the configuration's value (clamped into its fitted
-//!   neighbours' order) and is reported as kept.
+//! The rule (which samples count, outliers, U of a bin, the tables' order, kept bins) is in
+//! docs/calibrate-errors.md.
 
 mod fit;
 mod output;

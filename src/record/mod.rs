@@ -1,65 +1,9 @@
-//! Recording and replay: every frame, odometry, estimate and pose of a run in one MCAP file.
+//! Recording and replay: every frame, odometry, estimate and pose of a run in one MCAP file,
+//! laid out for the Foxglove app. [`Recorder`] writes, [`Recording`] reads back bit for bit,
+//! so that a replay re-runs the localization offline exactly as it ran on the robot.
 //!
-//! [`Recorder`] writes, [`Recording`] reads back. The file is for the Foxglove app as it is:
-//! images, poses and laser profiles use Foxglove's well-known protobuf schemas (from the
-//! `foxglove` crate), and everything Foxglove has no schema for is JSON with a JSON schema of
-//! ours, named `dsloc.*`, within what Foxglove's schema parser reads. The app itself was not
-//! run on it; examples/python/check_mcap.py checks a file as Foxglove reads it, with other
-//! MCAP implementations (tests/record_foxglove.rs). The reader rebuilds what was written bit
-//! for bit, so that a replay re-runs the localization offline exactly as it ran on the robot.
-//!
-//! # Topics
-//!
-//! | topic | schema (encoding) | what |
-//! |---|---|---|
-//! | `/laser/frame` | `dsloc.LaserFrame` (json) | seq, stamp and whether a laser-off image follows |
-//! | `/laser/image` | `foxglove.RawImage` (protobuf) | the laser-on image, `mono8`, frame `laser_camera` |
-//! | `/laser/image_off` | `foxglove.RawImage` (protobuf) | the laser-off image, where the device has one |
-//! | `/stereo/frame` | `dsloc.StereoFrame` (json) | seq and both images' stamps |
-//! | `/stereo/left`, `/stereo/right` | `foxglove.RawImage` (protobuf) | the pair, `mono8` |
-//! | `/odometry` | `dsloc.Odometry` (json) | the commanded move and what the encoders measured |
-//! | `/pose/exact` | `dsloc.Pose` (json) | a pose in the robot's units (mm, rad) and its flags (as `dsloc/pose`'s: bit 0 not localized, bit 1 simulated) |
-//! | `/pose` | `foxglove.PoseInFrame` (protobuf) | the same pose in frame `map`, metres (REP-103) |
-//! | `/tf` | `foxglove.FrameTransform` (protobuf) | the same pose as the transform `map` → `base_link` |
-//! | `/laser/points` | `foxglove.PointCloud` (protobuf) | a laser profile in frame `base_link`, metres |
-//! | `/truth/pose` | `dsloc.Pose` (json) | the simulator's true pose (world frame, mm, rad), each step; simulated devices only |
-//! | any other | `dsloc.Json` (json) | a JSON object, e.g. each step's report ([`Recorder::json`]) |
-//!
-//! A frame is one `dsloc.*Frame` message followed at once by its images; the images carry the
-//! pixels, the JSON message the exact sequence number and stamps. Every message's MCAP log time
-//! (and publish time) is the device stamp it carries, in nanoseconds of the device's monotonic
-//! clock, so Foxglove's timeline is the robot's. `/odometry` is the exception: the wheel
-//! controller keeps a clock of its own (the simulator's starts at zero), so its log time is the
-//! host's monotonic clock, the cameras' clock, when the recorder writes it after the move; the
-//! controller's stamp is in
-//! the message. `/pose`, `/tf` and `/laser/points` are for
-//! viewing only (with `/tf`, Foxglove's 3D panel places each laser profile in the map): the
-//! reader skips them (the exact pose is `/pose/exact`), as it skips channels of other writers.
-//!
-//! Floating-point values round-trip exactly: JSON numbers are written in the shortest form that
-//! parses back to the same `f64` (serde_json with `float_roundtrip`), and the non-finite values
-//! JSON has no number for are written as the strings `"inf"`, `"-inf"`, `"NaN"` and, for a NaN
-//! other than the default one, `"NaN(0x…)"` with its bits. The JSON schemas keep to what
-//! Foxglove's schema parser reads, one type per field, so those strings are outside them (a pose
-//! or odometry is never expected to be anything but finite).
-//!
-//! # Versions
-//!
-//! The file starts with an MCAP metadata record named `dsloc` whose `version` is
-//! [`FORMAT_VERSION`]; the reader refuses files without it or with a version outside
-//! [`OLDEST_READABLE_VERSION`]..=[`FORMAT_VERSION`]. Version 2 added `/truth/pose`, so that a
-//! build of version 1 refuses such a file by its version, not by an unknown schema; version 1
-//! files read as they did (without truth).
-//!
-//! # Crashes
-//!
-//! Chunks are compressed in memory and written whole when they end: at
-//! [`Recorder::flush`] (the daemon flushes after every step) or when one reaches
-//! [`CHUNK_SIZE`]. Everything written before the last flush is in complete chunks in the
-//! kernel's hands and survives a SIGKILL of the process (not a power loss: flushing does not
-//! fsync, which could stall the loop on slow storage; [`Recorder::finish`] does). A file whose
-//! writer died has no summary and no footer and may end inside a chunk; [`Recording::events`]
-//! delivers every event of every complete chunk, then ends with [`RecordError::Truncated`].
+//! The format (topics and schemas, log times, exact floats, versions, what survives a crash)
+//! is in docs/recording.md.
 
 mod error;
 mod messages;
@@ -252,7 +196,6 @@ pub enum Recorded {
         topic: String,
         /// The stamp it was written with (its MCAP log time).
         stamp: Stamp,
-        /// The value.
         value: serde_json::Value,
     },
 }
