@@ -52,7 +52,6 @@ pub enum NotifyError {
     Address {
         /// The socket as `NOTIFY_SOCKET` names it.
         socket: String,
-        /// The underlying error.
         #[source]
         source: io::Error,
     },
@@ -61,7 +60,6 @@ pub enum NotifyError {
     Socket {
         /// The socket as `NOTIFY_SOCKET` names it.
         socket: String,
-        /// The underlying error.
         #[source]
         source: io::Error,
     },
@@ -72,7 +70,6 @@ pub enum NotifyError {
         socket: String,
         /// The notification that was not delivered.
         message: String,
-        /// The underlying error.
         #[source]
         source: io::Error,
     },

@@ -20,7 +20,6 @@ pub enum OutputError {
     /// The folder could not be created (permissions, a read-only file system, ...).
     #[error("{}: cannot create the folder: {source}", folder.display())]
     CreateFolder {
-        /// The folder.
         folder: PathBuf,
         /// What the file system said.
         #[source]
@@ -29,7 +28,6 @@ pub enum OutputError {
     /// The folder exists, but no file can be created in it.
     #[error("{}: cannot write into the folder: {source}", folder.display())]
     FolderNotWritable {
-        /// The folder.
         folder: PathBuf,
         /// What the file system said when a file was created there.
         #[source]
@@ -44,7 +42,6 @@ pub enum OutputError {
     /// A file to write exists and cannot be opened for writing.
     #[error("{}: cannot write the file: {source}", path.display())]
     FileNotWritable {
-        /// The file.
         path: PathBuf,
         /// What the file system said.
         #[source]

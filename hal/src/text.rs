@@ -17,7 +17,6 @@ pub enum TextError {
         line: usize,
         /// 1-based byte column of it in its line.
         column: usize,
-        /// The byte.
         byte: u8,
     },
 }

@@ -38,7 +38,6 @@ pub enum TumError {
     /// The file cannot be read or written.
     #[error("{}: {source}", path.display())]
     Io {
-        /// The file.
         path: PathBuf,
         /// What the operating system said.
         source: std::io::Error,
@@ -47,7 +46,6 @@ pub enum TumError {
     /// malformed or repeated `# dsloc-scans:` header.
     #[error("{}:{line}: {message}", path.display())]
     Line {
-        /// The file.
         path: PathBuf,
         /// 1-based line.
         line: usize,

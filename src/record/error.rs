@@ -8,58 +8,30 @@ use std::path::PathBuf;
 pub enum RecordError {
     /// The file could not be created.
     #[error("{path}: cannot create the recording: {source}")]
-    Create {
-        /// The file.
-        path: PathBuf,
-        /// Why.
-        source: std::io::Error,
-    },
+    Create { path: PathBuf, source: std::io::Error },
     /// The file could not be opened or read.
     #[error("{path}: cannot read the recording: {source}")]
-    Open {
-        /// The file.
-        path: PathBuf,
-        /// Why.
-        source: std::io::Error,
-    },
+    Open { path: PathBuf, source: std::io::Error },
     /// Writing to the file failed (disk full, I/O error, or an earlier failure on this file).
     #[error("{path}: writing {topic}: {source}")]
     Write {
-        /// The file.
         path: PathBuf,
         /// The topic being written, or what was being written (`header`, `flush`, `summary`).
         topic: String,
-        /// Why.
         source: mcap::McapError,
     },
     /// A message could not be encoded (protobuf or JSON).
     #[error("{path}: {topic}: cannot encode the message: {reason}")]
-    Encode {
-        /// The file.
-        path: PathBuf,
-        /// The topic.
-        topic: String,
-        /// Why.
-        reason: String,
-    },
+    Encode { path: PathBuf, topic: String, reason: String },
     /// [`Recorder::json`](super::Recorder::json) was given a topic the recorder writes itself, or an empty one.
     #[error("{path}: topic {topic:?} is reserved for the recorder's own messages")]
-    ReservedTopic {
-        /// The file.
-        path: PathBuf,
-        /// The topic.
-        topic: String,
-    },
+    ReservedTopic { path: PathBuf, topic: String },
     /// The file is not an MCAP file (it does not start with the MCAP magic).
     #[error("{path}: not an MCAP file")]
-    NotMcap {
-        /// The file.
-        path: PathBuf,
-    },
+    NotMcap { path: PathBuf },
     /// The file is MCAP but not a dsloc recording (no `dsloc` metadata record at its start).
     #[error("{path}: not a dsloc recording: {reason}")]
     NotDsloc {
-        /// The file.
         path: PathBuf,
         /// What was found instead.
         reason: String,
@@ -69,7 +41,6 @@ pub enum RecordError {
         "{path}: dsloc recording format version {found:?}; this build reads versions {OLDEST_READABLE_VERSION} to {FORMAT_VERSION}"
     )]
     UnsupportedVersion {
-        /// The file.
         path: PathBuf,
         /// The version the file declares.
         found: String,
@@ -81,7 +52,6 @@ pub enum RecordError {
          events were read"
     )]
     Truncated {
-        /// The file.
         path: PathBuf,
         /// How many events were delivered before the end.
         events: u64,
@@ -90,7 +60,6 @@ pub enum RecordError {
     /// record). Reading stops there.
     #[error("{path}: damaged MCAP data after {events} events: {source}")]
     Mcap {
-        /// The file.
         path: PathBuf,
         /// How many events were delivered before the damage.
         events: u64,
@@ -101,7 +70,6 @@ pub enum RecordError {
     /// record, a frame record without its images, a wrong schema on one of dsloc's topics).
     #[error("{path}: message {index} on {topic}: {reason}")]
     Corrupt {
-        /// The file.
         path: PathBuf,
         /// The message's index in the file, counting every message from 0 in file order.
         index: u64,

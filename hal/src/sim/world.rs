@@ -17,9 +17,7 @@ pub enum WorldError {
     /// The file could not be read.
     #[error("{}: {source}", path.display())]
     Read {
-        /// The file.
         path: PathBuf,
-        /// The I/O error.
         #[source]
         source: std::io::Error,
     },
@@ -38,7 +36,6 @@ pub enum WorldError {
     /// The file parses but describes an impossible world.
     #[error("{}: {key}: {reason}", path.display())]
     Invalid {
-        /// The file.
         path: PathBuf,
         /// The key path of the offending value.
         key: String,
@@ -82,7 +79,7 @@ pub struct Object {
 /// A loaded, validated world.
 #[derive(Debug, Clone, PartialEq)]
 pub struct World {
-    /// The world's name.
+    /// Free text (the file's `name`), for messages.
     pub name: String,
     /// Where it came from (file path or origin name), for messages.
     pub origin: PathBuf,

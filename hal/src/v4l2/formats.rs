@@ -32,19 +32,14 @@ pub enum FrameSizeInfo {
         /// Height in pixels.
         height: u32,
     },
-    /// Any size in a range, in steps.
+    /// Any size in a range, in steps, pixels: the widths `min_width`, `min_width +
+    /// step_width`, … up to `max_width`, and likewise the heights.
     Stepwise {
-        /// Smallest width.
         min_width: u32,
-        /// Largest width.
         max_width: u32,
-        /// Width step.
         step_width: u32,
-        /// Smallest height.
         min_height: u32,
-        /// Largest height.
         max_height: u32,
-        /// Height step.
         step_height: u32,
     },
 }

@@ -9,10 +9,7 @@ use std::path::PathBuf;
 pub enum AssociationError {
     /// The scan index was asked for, but a file does not declare its scans.
     #[error("{}: declares no scan index (no `# dsloc-scans:` header), so it cannot be associated by scan", path.display())]
-    NotDeclared {
-        /// The file.
-        path: PathBuf,
-    },
+    NotDeclared { path: PathBuf },
     /// The two files declare scans of different logs.
     #[error(
         "{} declares the scans of {} ({} scans, id {:016x}), {} those of {} ({} scans, id \
@@ -38,7 +35,6 @@ pub enum AssociationError {
         path.display()
     )]
     CountMismatch {
-        /// The file.
         path: PathBuf,
         /// Poses declared.
         declared: usize,
