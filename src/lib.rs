@@ -19,6 +19,7 @@ pub mod ipc;
 pub mod laser;
 pub mod localize;
 pub mod map;
+pub mod moves;
 pub mod notify;
 pub mod output;
 pub mod planner;
