@@ -230,11 +230,11 @@ fn on_many_trials_both_sensors_beat_the_paper_and_the_fusion_beats_sift_and_foll
     // Fusion against each sensor alone, every move counted (the odometry where a localizer's
     // step is refused: no estimate, the gate, or the safety check). Each method is a localizer
     // as the robot runs it, so TrICP only has its fitted Tz bias (0.085 mm) corrected as the
-    // fusion does: it is the best on Tz in this simulator (seeds 40–45: 0.240 mm against the
-    // fusion's 0.261 in the lab, 0.243 at × 0.1, 0.261 at × 0.02), and the fusion follows it
-    // within 9 %. The fusion beats SIFT everywhere, TrICP on θ where the texture is rich
-    // (0.059 against 0.083°), and is TrICP's equal on θ at × 0.1 (0.081 against 0.083°) and
-    // 11 % behind it at × 0.02 (0.092), where SIFT has one or two matches a move.
+    // fusion does: it is the best on Tz in this simulator's lab (seeds 40–45: 0.240 mm against
+    // the fusion's 0.261, ratio 1.086), and the fusion beats it on θ (0.059 against 0.083°,
+    // ratio 0.71). With few features SIFT alone is refused on most moves and the fusion is
+    // TrICP's equal (ratios 1.002 and 0.996 at × 0.1, 1.000 and 1.000 at × 0.02). The fusion
+    // beats SIFT everywhere.
     let mut failed = Vec::new();
     for level in TEXTURES {
         let (t, s, f) =
@@ -243,22 +243,24 @@ fn on_many_trials_both_sensors_beat_the_paper_and_the_fusion_beats_sift_and_foll
         let tz_ratio = f.robot_abs_tz / t.robot_abs_tz;
         let theta_ratio = f.robot_abs_theta / t.robot_abs_theta;
         println!("× {level}: fusion / TrICP only: Tz {tz_ratio:.3}, θ {theta_ratio:.3}");
-        let theta_bound = if level == 1.0 { 0.8 } else { 1.2 };
+        let theta_bound = if level == 1.0 { 0.8 } else { 1.05 };
         let checks = [
             ("estimated", f.estimated >= t.estimated.max(s.estimated)),
             (
                 "beats SIFT",
                 f.robot_abs_tz < s.robot_abs_tz && f.robot_abs_theta < s.robot_abs_theta,
             ),
-            ("Tz near TrICP", tz_ratio < 1.15),
+            ("Tz near TrICP", tz_ratio < 1.15 && (level == 1.0 || tz_ratio < 1.05)),
             ("θ against TrICP", theta_ratio < theta_bound),
             ("U", f.mean_uncertainty < t.mean_uncertainty.min(s.mean_uncertainty)),
         ];
         failed.extend(checks.iter().filter(|c| !c.1).map(|c| format!("{}: {all}", c.0)));
     }
-    // On the moves both sensors estimated: the fusion's Tz tail better than SIFT's and near
-    // TrICP's, its median no worse than TrICP's (+0.05 mm).
-    for level in TEXTURES {
+    // On the moves both sensor-only localizers accepted: the fusion's Tz tail better than
+    // SIFT's and near TrICP's (p90 0.349 against 0.323 mm in the lab), its median no worse
+    // than TrICP's (+0.05 mm). At × 0.02 SIFT alone is accepted on 2 moves of 120: nothing to
+    // pair.
+    for level in [1.0, 0.1] {
         let paired = paired_errors(&sweep.rows, level);
         let q = |m: usize, k: usize, p: f64| {
             dsloc::stats::quantile(&paired.iter().map(|e| e[m][k].abs()).collect::<Vec<_>>(), p)
