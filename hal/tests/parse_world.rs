@@ -4,7 +4,7 @@
 //! naming the file, the key, and the line the spoiled text is on where the error has one.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // tests fail by panicking
 
-#[path = "../../tests/support/fuzz/mod.rs"]
+#[path = "../../tests/integration/support/fuzz/mod.rs"]
 mod fuzz;
 
 use dsloc_hal::sim::world::{World, WorldError};

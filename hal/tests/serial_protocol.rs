@@ -3,7 +3,7 @@
 //! all, `DSLOC_FUZZ_CASES`; tests/support/fuzz/mod.rs).
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-#[path = "../../tests/support/fuzz/mod.rs"]
+#[path = "../../tests/integration/support/fuzz/mod.rs"]
 mod fuzz;
 
 use dsloc_hal::serial::line::LineAssembler;

@@ -4,8 +4,7 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // tests fail by panicking
 
-#[path = "support/calibration.rs"]
-mod calibration_support;
+use crate::support::calibration as calibration_support;
 
 use dsloc::calibrate::{
     calibrate_stereo_dir, default_board_poses, detect, render_board_views, write_pairs, BoardPose,

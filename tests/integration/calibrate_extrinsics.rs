@@ -5,8 +5,7 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // tests fail by panicking
 
-#[path = "support/calibration.rs"]
-mod calibration_support;
+use crate::support::calibration as calibration_support;
 
 use calibration_support::{base_config_table, dsloc, load_config_table, merge_fragment};
 use dsloc::calibrate::simulate::BoardPose;

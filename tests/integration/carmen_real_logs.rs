@@ -5,8 +5,7 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // tests fail by panicking
 
-#[path = "support/carmen.rs"]
-mod carmen_support;
+use crate::support::carmen as carmen_support;
 
 use carmen_support::{dsloc, printf_g, shift_timestamps_g, synthetic_log, synthetic_log_with};
 use carmen_support::{flaser_stamps, pose_lines, restamp, text, write_log, LogOptions};

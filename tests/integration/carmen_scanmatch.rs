@@ -9,8 +9,7 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // tests fail by panicking
 
-#[path = "support/carmen.rs"]
-mod carmen_support;
+use crate::support::carmen as carmen_support;
 
 use carmen_support::{dsloc, synthetic_log, text, write_log};
 use std::path::Path;

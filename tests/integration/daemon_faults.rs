@@ -6,8 +6,7 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // tests fail by panicking
 
-#[path = "support/daemon.rs"]
-mod daemon_support;
+use crate::support::daemon as daemon_support;
 
 use daemon_support::*;
 use dsloc::daemon::{run_on, NoObserver};

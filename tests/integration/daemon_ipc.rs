@@ -5,8 +5,7 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-#[path = "support/pyvenv.rs"]
-mod pyvenv;
+use crate::support::pyvenv;
 
 use std::collections::HashMap;
 use std::io::{BufRead, BufReader, Read};

@@ -3,7 +3,7 @@
 //! recording replays to the same poses bit for bit.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-mod support;
+use crate::support;
 
 use dsloc::config::Config;
 use dsloc::daemon::{self, Observer, RunOptions, StepEvent};

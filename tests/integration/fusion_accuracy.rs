@@ -44,7 +44,7 @@ use dsloc_hal::sim::world::World;
 use dsloc_hal::Pose2;
 use std::time::Instant;
 
-mod support;
+use crate::support;
 use support::{lab_path, motion_of, ROUTE};
 
 /// Share of the current laser profile kept in the small-overlap regime (a middle window).

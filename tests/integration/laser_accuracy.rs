@@ -18,7 +18,7 @@ use dsloc_hal::{FrameMeta, LaserFrame, Pose2};
 use rand::SeedableRng;
 use rand_pcg::Pcg64;
 
-mod support;
+use crate::support;
 use support::{lab_path, motion_of, odometry, quantile, ROUTE};
 
 fn world() -> World {

@@ -8,8 +8,7 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // tests fail by panicking
 
-#[path = "support/fuzz/mod.rs"]
-mod fuzz;
+use crate::support::fuzz;
 
 use dsloc::dataset::{CarmenError, CarmenLog};
 use proptest::prelude::*;

@@ -5,8 +5,7 @@
 //! `[sim.*]`, ...), each group a document of its own, so that a case costs tens of µs.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // tests fail by panicking
 
-#[path = "support/fuzz/mod.rs"]
-mod fuzz;
+use crate::support::fuzz;
 
 use dsloc::config::{Config, ConfigError};
 use proptest::prelude::*;

@@ -6,12 +6,9 @@
 //! `data.csv` refuses the folder at that row; a folder that opens has every row intact.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // tests fail by panicking
 
-#[path = "support/fuzz/mod.rs"]
-mod fuzz;
+use crate::support::fuzz;
 
-#[path = "parse_euroc/csv.rs"]
 mod csv;
-#[path = "parse_euroc/yaml.rs"]
 mod yaml;
 
 use dsloc::dataset::{EurocError, EurocStereo};
@@ -19,10 +16,10 @@ use std::path::PathBuf;
 use std::sync::LazyLock;
 
 /// `mav0/cam0/sensor.yaml` of EuRoC V1_01_easy, verbatim.
-const CAM0: &str = include_str!("data/euroc/cam0-sensor.yaml");
+const CAM0: &str = include_str!("../data/euroc/cam0-sensor.yaml");
 
 /// `mav0/cam1/sensor.yaml` of EuRoC V1_01_easy, verbatim.
-const CAM1: &str = include_str!("data/euroc/cam1-sensor.yaml");
+const CAM1: &str = include_str!("../data/euroc/cam1-sensor.yaml");
 
 /// Frames of both cameras.
 const ROWS: u64 = 24;

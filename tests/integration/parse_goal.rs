@@ -5,8 +5,7 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // tests fail by panicking
 
-#[path = "support/fuzz/mod.rs"]
-mod fuzz;
+use crate::support::fuzz;
 
 use dsloc::daemon::{check_goal_request, refusal_note, Goal, GoalCommand, GoalRefused};
 use dsloc::ipc::{GoalRequest, IPC_VERSION};

@@ -5,8 +5,7 @@
 //! [`RecordError`] naming the file; a file cut anywhere ends with [`RecordError::Truncated`].
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // tests fail by panicking
 
-#[path = "support/fuzz/mod.rs"]
-mod fuzz;
+use crate::support::fuzz;
 
 use dsloc::record::{Compression, RecordError, Recorded, Recorder, Recording};
 use dsloc_hal::{FrameMeta, GrayImage, LaserFrame, Move, Odometry, Pose2, Stamp, StereoFrame};

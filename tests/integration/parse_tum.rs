@@ -6,8 +6,7 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // tests fail by panicking
 
-#[path = "support/fuzz/mod.rs"]
-mod fuzz;
+use crate::support::fuzz;
 
 use dsloc::eval::{
     format_trajectory, parse_trajectory, read_trajectory, ScanIndex, StampedPose, Trajectory,

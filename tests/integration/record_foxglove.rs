@@ -7,8 +7,7 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-#[path = "support/pyvenv.rs"]
-mod pyvenv;
+use crate::support::pyvenv;
 
 use foxglove::messages::RawImage;
 use foxglove::Encode;

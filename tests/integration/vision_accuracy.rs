@@ -23,7 +23,7 @@ use dsloc_hal::{FrameMeta, Pose2, Stamp, StereoFrame};
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64;
 
-mod support;
+use crate::support;
 use support::{lab_text, motion_of, odometry, quantile, substitute, ROUTE};
 
 /// The lab with every `features_per_m2` scaled by `factor`.

@@ -15,7 +15,7 @@ use dsloc_hal::sim::stereo::{render_stereo, StereoSimParams};
 use dsloc_hal::sim::world::World;
 use dsloc_hal::{FrameMeta, GrayImage, Pose2, Stamp, StereoCalibration, StereoFrame};
 
-mod support;
+use crate::support;
 use support::{lab_text, substitute};
 
 fn calib() -> StereoCalibration {

@@ -1,7 +1,7 @@
 //! Helpers for the calibration tests (tests/calibrate_*.rs): a fresh directory per test, the
 //! `dsloc` binary run from the repository, and a calibration fragment merged into
-//! config/dsloc.toml and loaded. Include with
-//! `#[path = "support/calibration.rs"] mod calibration_support;`.
+//! config/dsloc.toml and loaded.
+//! (`crate::support::calibration`).
 #![allow(dead_code)] // each test file uses its own part
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 

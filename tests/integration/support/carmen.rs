@@ -3,8 +3,8 @@
 //! (or, with [`LogOptions::robotlaser1_every`], some 361-beam ROBOTLASER1 scans from a laser
 //! mounted ahead of the robot), exact poses in the scans' pose fields and drifting, noisy
 //! odometry in the ODOM lines and the FLASER odometry fields; edits of such logs (timestamps
-//! printed `%g`, restamped scans); the `dsloc` binary. Include with
-//! `#[path = "support/carmen.rs"] mod carmen_support;`.
+//! printed `%g`, restamped scans); the `dsloc` binary.
+//! (`crate::support::carmen`).
 #![allow(dead_code)] // each test file uses its own part
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 

@@ -1,8 +1,8 @@
 //! Helpers for the tests that run the daemon on the simulated robot: a configuration on its own
 //! iceoryx2 prefix, an observer that keeps what the loop showed (with the ground truth at each
 //! moment), the `dsloc` binary as a child process with its output collected, a subscriber to
-//! `dsloc/status`, and a recording read back. Include with
-//! `#[path = "support/daemon.rs"] mod daemon_support;`.
+//! `dsloc/status`, and a recording read back.
+//! (`crate::support::daemon`).
 #![allow(dead_code)] // each test file uses its own part
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 

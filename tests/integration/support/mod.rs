@@ -2,6 +2,12 @@
 #![allow(dead_code)] // each test file uses its own part
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
+pub mod calibration;
+pub mod carmen;
+pub mod daemon;
+pub mod fuzz;
+pub mod pyvenv;
+
 use dsloc_hal::Pose2;
 use rand::Rng;
 use std::path::{Path, PathBuf};

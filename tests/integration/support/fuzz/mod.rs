@@ -1,8 +1,8 @@
 //! Generated bad input for the parsers that read the outside world (issue 17): the case count
 //! every parser's properties share, byte edits of a valid input ([`bytes`]), line edits of a
 //! valid text and the bad values they splice in ([`text`]), the keys of a TOML text
-//! ([`toml_keys`]). Include with `#[path = "support/fuzz/mod.rs"] mod fuzz;` (from `hal/tests`:
-//! `#[path = "../../tests/support/fuzz/mod.rs"]`).
+//! ([`toml_keys`]). `crate::support::fuzz` here; in `hal/tests` (which
+//! do not depend on `dsloc`) `#[path = "../../tests/integration/support/fuzz/mod.rs"] mod fuzz;`.
 //!
 //! Each parser runs at least [`parser_cases`] cases in all (10^5, or `DSLOC_FUZZ_CASES`; `make
 //! fuzz` sets it large), split over its properties by their shares (which may add up to more
