@@ -20,6 +20,16 @@ pub fn quantile(values: &[f64], q: f64) -> f64 {
     v.get(at).copied().unwrap_or(f64::NAN)
 }
 
+/// The mean of `values`; NaN for none.
+pub fn mean(values: impl IntoIterator<Item = f64>) -> f64 {
+    let (sum, n) = values.into_iter().fold((0.0, 0usize), |(s, n), x| (s + x, n + 1));
+    if n == 0 {
+        f64::NAN
+    } else {
+        sum / n as f64
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -38,5 +48,12 @@ mod tests {
         assert_eq!(quantile(&[3.0, 1.0, 2.0], 1.0), 3.0);
         assert_eq!(quantile(&[3.0, 1.0, 2.0], 0.0), 1.0);
         assert_eq!(quantile(&[5.0, 1.0, 4.0, 2.0, 3.0], 0.9), 5.0);
+    }
+
+    #[test]
+    fn the_mean_of_some_and_of_none() {
+        assert_eq!(mean([1.0, 2.0, 6.0]), 3.0);
+        assert_eq!(mean(vec![0.5]), 0.5);
+        assert!(mean(std::iter::empty()).is_nan());
     }
 }

@@ -6,6 +6,8 @@
 
 #[path = "../../tests/integration/support/fuzz/mod.rs"]
 mod fuzz;
+#[path = "../../tests/integration/support/temp.rs"]
+mod temp;
 
 use dsloc_hal::sim::world::{World, WorldError};
 use proptest::prelude::*;
@@ -66,13 +68,13 @@ fn each_world_is_valid() {
 
 /// Where each test thread writes its world file (the cases of a property run on its thread).
 struct Folder {
-    _dir: tempfile::TempDir,
+    _dir: temp::TestDir,
     world: PathBuf,
 }
 
 thread_local! {
     static FOLDER: Folder = {
-        let dir = fuzz::temp_dir();
+        let dir = temp::temp_dir("parse_world");
         let world = dir.path().join("world.toml");
         Folder { _dir: dir, world }
     };

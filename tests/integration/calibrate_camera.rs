@@ -5,9 +5,11 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // tests fail by panicking
 
-use crate::support::calibration as calibration_support;
+use crate::support::{temp_dir, TestDir};
 
-use calibration_support::{base_config_path, base_config_table, load_config_table, merge_fragment};
+use crate::support::calibration::{
+    base_config_path, base_config_table, load_config_table, merge_fragment,
+};
 use dsloc::calibrate::folder::FolderError;
 use dsloc::calibrate::{
     calibrate_camera_dir, calibration_exposure, camera_fragment, default_board_poses,
@@ -20,20 +22,16 @@ use dsloc_hal::sim::board::BoardSpec;
 use dsloc_hal::sim::laser::LaserSimParams;
 use dsloc_hal::sim::stereo::StereoSimParams;
 use dsloc_hal::{GrayImage, Intrinsics};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::sync::OnceLock;
 
 fn board(square_mm: f64, marker_mm: Option<f64>) -> BoardSpec {
     BoardSpec { marker_mm, ..BoardSpec::chessboard(9, 6, square_mm) }
 }
 
-fn temp_dir(name: &str) -> PathBuf {
-    calibration_support::temp_dir("camera", name)
-}
-
 /// The laser camera's laser-off/on views of the default laser poses, written once.
 fn laser_dir() -> &'static Path {
-    static DIR: OnceLock<PathBuf> = OnceLock::new();
+    static DIR: OnceLock<TestDir> = OnceLock::new();
     DIR.get_or_init(|| {
         let rig = dsloc_hal::sim::default_rig().laser;
         let params = calibration_exposure(&LaserSimParams::default());

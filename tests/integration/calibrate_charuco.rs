@@ -4,7 +4,7 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // tests fail by panicking
 
-use crate::support::calibration as calibration_support;
+use crate::support::temp_dir;
 
 use dsloc::calibrate::{
     calibrate_stereo_dir, default_board_poses, detect, render_board_views, write_pairs, BoardPose,
@@ -15,7 +15,7 @@ use dsloc_hal::sim::board::BoardSpec;
 use dsloc_hal::sim::stereo::StereoSimParams;
 use dsloc_hal::{GrayImage, StereoCalibration};
 use opencv::prelude::*;
-use std::path::PathBuf;
+
 use std::sync::OnceLock;
 
 const COLS: u32 = 9;
@@ -45,10 +45,6 @@ fn views() -> &'static [(GrayImage, GrayImage)] {
         render_board_views(&rig(), &board(), &default_board_poses(), &StereoSimParams::default())
             .unwrap()
     })
-}
-
-fn temp_dir(name: &str) -> PathBuf {
-    calibration_support::temp_dir("charuco", name)
 }
 
 #[test]

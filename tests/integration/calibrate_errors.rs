@@ -8,23 +8,17 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // tests fail by panicking
 
+use crate::support::{dsloc_command, one_at_a_time, repo, unique_prefix};
 use dsloc::config::Config;
 use dsloc::fusion::{ErrorModel, SensorModel};
 use dsloc::record::Recorder;
 use dsloc_hal::{FrameMeta, GrayImage, LaserFrame, Pose2, Stamp};
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::path::Path;
+use std::process::Output;
 
-fn repo(p: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join(p)
-}
-
-fn dsloc(args: &[&str]) -> Output {
-    let out = Command::new(env!("CARGO_BIN_EXE_dsloc"))
-        .args(args)
-        .env("DSLOC_LOG", "warn")
-        .output()
-        .unwrap();
+/// `dsloc ARGS` with warnings only, its stdout echoed (shown for a failing test).
+fn quiet(args: &[&str]) -> Output {
+    let out = dsloc_command().args(args).env("DSLOC_LOG", "warn").output().unwrap();
     println!("$ dsloc {}\n{}", args.join(" "), String::from_utf8_lossy(&out.stdout));
     out
 }
@@ -42,7 +36,7 @@ fn failure(out: &Output) -> String {
 }
 
 fn sim_toml() -> Config {
-    Config::load(&repo("config/sim.toml")).unwrap()
+    Config::load(&repo().join("config/sim.toml")).unwrap()
 }
 
 fn axes(m: &SensorModel) -> [(&'static str, ErrorModel); 3] {
@@ -64,9 +58,10 @@ fn sigmas_within(got: &SensorModel, want: &SensorModel, factor: f64, what: &str)
 
 #[test]
 fn trials_fit_the_simulators_models_into_a_fragment_that_loads_and_runs() {
+    let _one = one_at_a_time();
     let dir = tempfile::tempdir().unwrap();
     let (a, b) = (dir.path().join("a.toml"), dir.path().join("sub/b.toml"));
-    let sim = repo("config/sim.toml");
+    let sim = repo().join("config/sim.toml");
     let args = |out: &Path, config: &Path| {
         let (out, config) = (out.to_str().unwrap().to_string(), config.to_str().unwrap());
         ["calibrate-errors", "--out", &out, "--config", config, "--trials", "2", "--seed", "7"]
@@ -74,7 +69,7 @@ fn trials_fit_the_simulators_models_into_a_fragment_that_loads_and_runs() {
     };
     let run = |out: &Path, config: &Path| {
         let a = args(out, config);
-        ok(&dsloc(&a.iter().map(String::as_str).collect::<Vec<_>>()))
+        ok(&quiet(&a.iter().map(String::as_str).collect::<Vec<_>>()))
     };
     let stdout = run(&a, &sim);
     assert!(stdout.contains("2 simulator trials of 20 moves (sensor seeds 7-8)"), "{stdout}");
@@ -88,10 +83,10 @@ fn trials_fit_the_simulators_models_into_a_fragment_that_loads_and_runs() {
 
     // A configuration: check-config takes it, and so does the daemon.
     let path = a.to_str().unwrap();
-    assert!(ok(&dsloc(&["check-config", "--config", path])).contains(": ok"));
+    assert!(ok(&quiet(&["check-config", "--config", path])).contains(": ok"));
     let fitted = Config::load(&a).unwrap();
-    let prefix = format!("dsce_{}_", std::process::id());
-    ok(&dsloc(&["run", "--config", path, "--max-steps", "1", "--ipc-prefix", &prefix]));
+    let prefix = unique_prefix("dsce");
+    ok(&quiet(&["run", "--config", path, "--max-steps", "1", "--ipc-prefix", &prefix]));
 
     // Close to config/sim.toml's models (seeds 100-104), per kind of move: each median within
     // the reference σ (3 standard errors over the route's 16 translations), each robust σ
@@ -151,24 +146,25 @@ fn trials_fit_the_simulators_models_into_a_fragment_that_loads_and_runs() {
 
 #[test]
 fn a_daemon_recording_with_truth_calibrates_and_still_replays_bit_for_bit() {
+    let _one = one_at_a_time();
     let dir = tempfile::tempdir().unwrap();
     let (rec, out) = (dir.path().join("run.mcap"), dir.path().join("rec.toml"));
     let (rec_s, out_s) = (rec.to_str().unwrap(), out.to_str().unwrap());
-    let sim = repo("config/sim.toml");
+    let sim = repo().join("config/sim.toml");
     let sim_s = sim.to_str().unwrap();
-    let prefix = format!("dscr_{}_", std::process::id());
+    let prefix = unique_prefix("dscr");
     let steps = "12";
     let run = ["run", "--config", sim_s, "--record", rec_s, "--max-steps", steps];
-    ok(&dsloc(&[&run[..], &["--ipc-prefix", &prefix, "--speedup", "5"]].concat()));
+    ok(&quiet(&[&run[..], &["--ipc-prefix", &prefix, "--speedup", "5"]].concat()));
     // The truth is in the recording; the replay ignores it.
-    ok(&dsloc(&["replay", rec_s, "--config", sim_s]));
+    ok(&quiet(&["replay", rec_s, "--config", sim_s]));
     let stdout =
-        ok(&dsloc(&["calibrate-errors", "--recording", rec_s, "--config", sim_s, "--out", out_s]));
+        ok(&quiet(&["calibrate-errors", "--recording", rec_s, "--config", sim_s, "--out", out_s]));
     assert!(
         stdout.contains("12 steps") && stdout.contains("11 moves with ground truth"),
         "{stdout}"
     );
-    assert!(ok(&dsloc(&["check-config", "--config", out_s])).contains(": ok"));
+    assert!(ok(&quiet(&["check-config", "--config", out_s])).contains(": ok"));
     let fitted = Config::load(&out).unwrap().fusion;
     let trials = sim_toml().fusion;
     // 11 moves of the daemon's own route against the trials' 36: each σ within × 4 (measured:
@@ -183,7 +179,7 @@ fn bad_input_is_a_clear_error() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("x.toml");
     let out_s = out.to_str().unwrap();
-    let sim = repo("config/sim.toml");
+    let sim = repo().join("config/sim.toml");
     let sim_s = sim.to_str().unwrap();
 
     // A recording without ground truth (written as real devices would).
@@ -199,7 +195,7 @@ fn bad_input_is_a_clear_error() {
     r.pose(Stamp(1), &Pose2::default(), 0).unwrap();
     r.finish().unwrap();
     let rec_s = rec.to_str().unwrap();
-    let e = failure(&dsloc(&[
+    let e = failure(&quiet(&[
         "calibrate-errors",
         "--recording",
         rec_s,
@@ -211,16 +207,16 @@ fn bad_input_is_a_clear_error() {
     assert!(e.contains(rec_s) && e.contains("no ground truth") && e.contains("/truth/pose"), "{e}");
 
     let e =
-        failure(&dsloc(&["calibrate-errors", "--trials", "0", "--config", sim_s, "--out", out_s]));
+        failure(&quiet(&["calibrate-errors", "--trials", "0", "--config", sim_s, "--out", out_s]));
     assert!(e.contains("trials must be at least 1"), "{e}");
 
     let missing = dir.path().join("missing.mcap");
     let m = missing.to_str().unwrap();
     let e =
-        failure(&dsloc(&["calibrate-errors", "--recording", m, "--config", sim_s, "--out", out_s]));
+        failure(&quiet(&["calibrate-errors", "--recording", m, "--config", sim_s, "--out", out_s]));
     assert!(e.contains(m) && e.contains("cannot read"), "{e}");
 
-    let e = failure(&dsloc(&["calibrate-errors", "--config", m, "--out", out_s]));
+    let e = failure(&quiet(&["calibrate-errors", "--config", m, "--out", out_s]));
     assert!(e.contains(m), "{e}");
     assert!(!out.exists(), "nothing is written on an error");
 }

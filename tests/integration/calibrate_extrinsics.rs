@@ -5,9 +5,9 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // tests fail by panicking
 
-use crate::support::calibration as calibration_support;
+use crate::support::{dsloc, temp_dir, TestDir};
 
-use calibration_support::{base_config_table, dsloc, load_config_table, merge_fragment};
+use crate::support::calibration::{base_config_table, load_config_table, merge_fragment};
 use dsloc::calibrate::simulate::BoardPose;
 use dsloc::calibrate::{
     calibrate_extrinsics_dir, calibration_exposure, extrinsics_fragment, render_board_views,
@@ -19,7 +19,7 @@ use dsloc_hal::sim::board::BoardSpec;
 use dsloc_hal::sim::laser::LaserSimParams;
 use dsloc_hal::sim::stereo::StereoSimParams;
 use dsloc_hal::{GrayImage, Mount};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::sync::OnceLock;
 
 /// Tolerances on the recovered mount. Measured on these images (4 per camera): left camera
@@ -41,13 +41,9 @@ fn board(square_mm: f64) -> BoardSpec {
     BoardSpec::chessboard(9, 6, square_mm)
 }
 
-fn temp_dir(name: &str) -> PathBuf {
-    calibration_support::temp_dir("extr", name)
-}
-
 /// Stereo pairs of the unmoved board (noise differs between them), written once.
 fn left_dir() -> &'static Path {
-    static DIR: OnceLock<PathBuf> = OnceLock::new();
+    static DIR: OnceLock<TestDir> = OnceLock::new();
     DIR.get_or_init(|| {
         let calib = dsloc_hal::sim::default_rig().stereo;
         let poses = vec![LEFT_POSE; VIEWS];
@@ -61,7 +57,7 @@ fn left_dir() -> &'static Path {
 
 /// Laser-off/on views of the unmoved board, written once.
 fn laser_dir() -> &'static Path {
-    static DIR: OnceLock<PathBuf> = OnceLock::new();
+    static DIR: OnceLock<TestDir> = OnceLock::new();
     DIR.get_or_init(|| {
         let calib = dsloc_hal::sim::default_rig().laser;
         let params = calibration_exposure(&LaserSimParams::default());
@@ -173,7 +169,8 @@ fn too_few_images_are_an_error_with_the_counts() {
 
 #[test]
 fn a_missing_directory_is_named() {
-    let dir = temp_dir("missing").join("nowhere");
+    let parent = temp_dir("missing");
+    let dir = parent.join("nowhere");
     let camera = ExtrinsicsCamera::Laser;
     let err = calibrate_extrinsics_dir(&dir, camera, &params(camera)).unwrap_err();
     assert!(err.to_string().contains(&dir.join("off").display().to_string()), "{err}");
@@ -190,7 +187,8 @@ fn a_symmetric_board_is_refused() {
 
 #[test]
 fn the_cli_writes_the_laser_cameras_mount_and_names_a_bad_board_pose() {
-    let out_file = temp_dir("cli").join("mount.toml");
+    let out_dir = temp_dir("cli");
+    let out_file = out_dir.join("mount.toml");
     let images = laser_dir().to_str().unwrap();
     let base = ["calibrate", "extrinsics", "--images", images, "--board", "9x6", "--square", "30"];
     let run = |pose: &str| {

@@ -4,9 +4,9 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // tests fail by panicking
 
-use crate::support::calibration as calibration_support;
+use crate::support::{dsloc, temp_dir, TestDir};
 
-use calibration_support::{base_config_table, dsloc, load_config_table, merge_fragment};
+use crate::support::calibration::{base_config_table, load_config_table, merge_fragment};
 use dsloc::calibrate::folder::FolderError;
 use dsloc::calibrate::simulate::BoardPose;
 use dsloc::calibrate::{
@@ -20,7 +20,7 @@ use dsloc_hal::sim::laser::LaserSimParams;
 use dsloc_hal::sim::rig::horizontal_laser_plane;
 use dsloc_hal::{GrayImage, LaserCameraCalibration, LaserPlane};
 use nalgebra::{UnitQuaternion, Vector3};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::sync::OnceLock;
 
 const COLS: u32 = 9;
@@ -54,11 +54,7 @@ fn views() -> &'static [(GrayImage, GrayImage)] {
     VIEWS.get_or_init(|| render(&default_laser_board_poses()))
 }
 
-fn temp_dir(name: &str) -> PathBuf {
-    calibration_support::temp_dir("laser", name)
-}
-
-fn write_views(name: &str, views: &[(GrayImage, GrayImage)]) -> PathBuf {
+fn write_views(name: &str, views: &[(GrayImage, GrayImage)]) -> TestDir {
     let dir = temp_dir(name);
     write_laser_views(&dir, views).unwrap();
     dir

@@ -7,9 +7,9 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // tests fail by panicking
 
-use crate::support::calibration as calibration_support;
+use crate::support::{dsloc, temp_dir, TestDir};
 
-use calibration_support::{base_config_table, dsloc, load_config_table, merge_fragment};
+use crate::support::calibration::{base_config_table, load_config_table, merge_fragment};
 use dsloc::calibrate::{
     calibrate_sequence_dir, calibration_exposure, default_sequence_board, default_sequence_moves,
     render_sequence, sequence_fragment, write_sequence, ExtrinsicsCamera, SequenceError,
@@ -19,7 +19,7 @@ use dsloc_hal::sim::laser::LaserSimParams;
 use dsloc_hal::sim::stereo::StereoSimParams;
 use dsloc_hal::{Mount, Move};
 use nalgebra::Vector3;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::sync::OnceLock;
 
 /// Tolerances on the recovered mount with exact odometry (7 images, refined with the poses
@@ -34,10 +34,6 @@ const ANGLE_DEG_TOL: f64 = 0.012;
 const NOISY_POSITION_MM_TOL: f64 = 10.0;
 const NOISY_ANGLE_DEG_TOL: f64 = 1.2;
 const IMAGES: usize = 7;
-
-fn temp_dir(name: &str) -> PathBuf {
-    calibration_support::temp_dir("seq", name)
-}
 
 fn sim_params(camera: ExtrinsicsCamera, moves: Vec<Move>, noise: (f64, f64)) -> SequenceSimParams {
     SequenceSimParams {
@@ -60,7 +56,7 @@ fn laser_camera() -> SequenceSimCamera {
     SequenceSimCamera::Laser { calib, sim: calibration_exposure(&LaserSimParams::default()) }
 }
 
-fn render(name: &str, camera: &SequenceSimCamera, params: &SequenceSimParams) -> PathBuf {
+fn render(name: &str, camera: &SequenceSimCamera, params: &SequenceSimParams) -> TestDir {
     let frames = render_sequence(camera, params).unwrap();
     let dir = temp_dir(name);
     write_sequence(&dir, camera.camera(), &frames).unwrap();
@@ -68,14 +64,14 @@ fn render(name: &str, camera: &SequenceSimCamera, params: &SequenceSimParams) ->
 }
 
 /// The default rig's left camera through `moves`, exact odometry, written to `name`.
-fn render_left(name: &str, moves: Vec<Move>) -> PathBuf {
+fn render_left(name: &str, moves: Vec<Move>) -> TestDir {
     let camera = left_camera(dsloc_hal::sim::default_rig().stereo.left_mount);
     render(name, &camera, &sim_params(ExtrinsicsCamera::Left, moves, (0.0, 0.0)))
 }
 
 /// The default rig's left camera through the default moves, exact odometry; written once.
 fn left_dir() -> &'static Path {
-    static DIR: OnceLock<PathBuf> = OnceLock::new();
+    static DIR: OnceLock<TestDir> = OnceLock::new();
     DIR.get_or_init(|| render_left("left", default_sequence_moves()))
 }
 
@@ -190,7 +186,7 @@ fn a_straight_move_without_turns_is_refused() {
 }
 
 /// A copy of the left sequence whose poses file is `poses` (None: no poses file).
-fn with_poses(name: &str, poses: Option<&str>) -> PathBuf {
+fn with_poses(name: &str, poses: Option<&str>) -> TestDir {
     let dir = temp_dir(name);
     std::fs::create_dir_all(dir.join("left")).unwrap();
     for entry in std::fs::read_dir(left_dir().join("left")).unwrap() {

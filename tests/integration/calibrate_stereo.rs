@@ -4,9 +4,9 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // tests fail by panicking
 
-use crate::support::calibration as calibration_support;
+use crate::support::{dsloc, temp_dir, TestDir};
 
-use calibration_support::{base_config_table, dsloc, load_config_table, merge_fragment};
+use crate::support::calibration::{base_config_table, load_config_table, merge_fragment};
 use dsloc::calibrate::corners::find_corners;
 use dsloc::calibrate::folder::FolderError;
 use dsloc::calibrate::{
@@ -17,7 +17,7 @@ use dsloc_hal::sim::board::BoardSpec;
 use dsloc_hal::sim::stereo::StereoSimParams;
 use dsloc_hal::{GrayImage, Intrinsics, StereoCalibration};
 use nalgebra::{UnitQuaternion, Vector3};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::sync::OnceLock;
 
 const COLS: u32 = 9;
@@ -71,10 +71,6 @@ fn views() -> &'static [(GrayImage, GrayImage)] {
     })
 }
 
-fn temp_dir(name: &str) -> PathBuf {
-    calibration_support::temp_dir("calib", name)
-}
-
 fn params() -> StereoCalibParams {
     StereoCalibParams::new(COLS, ROWS, SQUARE_MM)
 }
@@ -83,7 +79,7 @@ fn calibrate(dir: &Path) -> Result<StereoCalibReport, StereoCalibError> {
     calibrate_stereo_dir(dir, &params())
 }
 
-fn write_views(name: &str, views: &[(GrayImage, GrayImage)]) -> PathBuf {
+fn write_views(name: &str, views: &[(GrayImage, GrayImage)]) -> TestDir {
     let dir = temp_dir(name);
     write_pairs(&dir, views).unwrap();
     dir

@@ -5,24 +5,10 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // tests fail by panicking
 
+use crate::support::{dsloc, repo, temp_dir};
 use dsloc::config::Config;
 use dsloc_hal::GrayImage;
-use std::path::{Path, PathBuf};
-
-fn temp_dir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("dsloc-capture-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
-fn dsloc(args: &[&str]) -> std::process::Output {
-    std::process::Command::new(env!("CARGO_BIN_EXE_dsloc"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .unwrap()
-}
+use std::path::Path;
 
 fn capture(config: &Path, out: &Path, views: &str) -> std::process::Output {
     let (config, out) = (config.to_str().unwrap(), out.to_str().unwrap());
@@ -41,9 +27,10 @@ fn capture(config: &Path, out: &Path, views: &str) -> std::process::Output {
 
 #[test]
 fn two_views_of_the_lab_are_written_in_the_calibration_layouts() {
-    let config_path = Path::new(env!("CARGO_MANIFEST_DIR")).join("config/sim.toml");
+    let config_path = repo().join("config/sim.toml");
     let config = Config::load(&config_path).unwrap();
-    let out = temp_dir("lab").join("views");
+    let dir = temp_dir("lab");
+    let out = dir.join("views");
     let run = capture(&config_path, &out, "2");
     assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
     let stereo = (config.calibration.stereo.left.width, config.calibration.stereo.left.height);

@@ -5,10 +5,10 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // tests fail by panicking
 
-use crate::support::carmen as carmen_support;
+use crate::support::{dsloc, repo, text};
 
-use carmen_support::{dsloc, printf_g, shift_timestamps_g, synthetic_log, synthetic_log_with};
-use carmen_support::{flaser_stamps, pose_lines, restamp, text, write_log, LogOptions};
+use crate::support::carmen::{flaser_stamps, pose_lines, restamp, write_log, LogOptions};
+use crate::support::carmen::{printf_g, shift_timestamps_g, synthetic_log, synthetic_log_with};
 use serde_json::Value;
 use std::path::{Path, PathBuf};
 
@@ -17,7 +17,7 @@ use std::path::{Path, PathBuf};
 const EPOCH_SHIFT_S: f64 = 1_134_864_980.0;
 
 fn intel_toml() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("config/intel.toml")
+    repo().join("config/intel.toml")
 }
 
 /// The three TUM files of a scanmatch run.

@@ -9,9 +9,10 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // tests fail by panicking
 
-use crate::support::carmen as carmen_support;
+use crate::support::{dsloc, repo, text};
+use dsloc::stats::median;
 
-use carmen_support::{dsloc, synthetic_log, text, write_log};
+use crate::support::carmen::{synthetic_log, write_log};
 use std::path::Path;
 
 /// `eval-rpe --json`: (translation median m, rotation median degrees, pairs).
@@ -23,11 +24,6 @@ fn rpe(reference: &Path, estimate: &Path) -> (f64, f64, u64) {
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     let f = |k: &str| v[k]["median"].as_f64().unwrap();
     (f("translation_m"), f("rotation_deg"), v["pairs"].as_u64().unwrap())
-}
-
-fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(f64::total_cmp);
-    v[v.len() / 2]
 }
 
 /// Medians over five seeds of the RPE medians: (TrICP m, TrICP °, odometry m, odometry °).
@@ -76,7 +72,7 @@ fn seeds(config: Option<&Path>) -> (f64, f64, f64, f64) {
         assert!(used == "icp" || (used == "odometry" && line["error"].is_string()), "{used}");
         assert_eq!(first.lines().count(), scans - 1);
     }
-    let m = (median(icp_t), median(icp_r), median(odo_t), median(odo_r));
+    let m = (median(&icp_t), median(&icp_r), median(&odo_t), median(&odo_r));
     println!("medians: TrICP {:.4} m {:.3}°, odometry {:.4} m {:.3}°", m.0, m.1, m.2, m.3);
     m
 }
@@ -88,7 +84,7 @@ fn tricp_beats_the_odometry_it_starts_from() {
     assert!(it < 0.5 * ot, "translation: TrICP {it} m, odometry {ot} m");
     assert!(ir < 0.5 * or, "rotation: TrICP {ir}°, odometry {or}°");
     // Tuned for 1° scanners: point-to-line steps over decimetre neighbourhoods.
-    let intel = Path::new(env!("CARGO_MANIFEST_DIR")).join("config/intel.toml");
+    let intel = repo().join("config/intel.toml");
     let (it, ir, ot, or) = seeds(Some(&intel));
     assert!(it < 0.01 && it < 0.4 * ot, "translation: TrICP {it} m, odometry {ot} m");
     assert!(ir < 0.2 && ir < 0.25 * or, "rotation: TrICP {ir}°, odometry {or}°");

@@ -4,6 +4,7 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // tests fail by panicking
 
+use crate::support::repo;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
@@ -13,7 +14,7 @@ fn ci_tree(run_body: &str) -> tempfile::TempDir {
     let dir = tempfile::tempdir().unwrap();
     let ci = dir.path().join(".ci");
     std::fs::create_dir(&ci).unwrap();
-    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join(".ci/run");
+    let script = repo().join(".ci/run");
     std::fs::copy(&script, ci.join("run")).unwrap();
     let bin = dir.path().join("bin");
     std::fs::create_dir(&bin).unwrap();
@@ -98,8 +99,7 @@ fn ci_stops_at_a_failing_test_run() {
 /// The Makefile's main job ends with the replay that checks the poses bit for bit.
 #[test]
 fn make_run_replays_its_recording() {
-    let makefile =
-        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("Makefile")).unwrap();
+    let makefile = std::fs::read_to_string(repo().join("Makefile")).unwrap();
     let run = makefile.split("\nrun:").nth(1).unwrap();
     let recipe: Vec<&str> = run.lines().skip(1).take_while(|l| l.starts_with('\t')).collect();
     let record = recipe.iter().position(|l| l.contains("dsloc run") && l.contains("--record"));

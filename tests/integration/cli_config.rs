@@ -3,15 +3,12 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // tests fail by panicking
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-
-fn dsloc(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_dsloc")).args(args).output().unwrap()
-}
+use crate::support::{dsloc, repo};
+use std::path::PathBuf;
+use std::process::Output;
 
 fn shipped() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("config/dsloc.toml")
+    repo().join("config/dsloc.toml")
 }
 
 /// A copy of the shipped config (and its worlds) with `edit` applied, in a temp folder.
@@ -19,7 +16,7 @@ fn edited(edit: impl Fn(String) -> String) -> (tempfile::TempDir, PathBuf) {
     let dir = tempfile::tempdir().unwrap();
     let text = std::fs::read_to_string(shipped()).unwrap();
     std::fs::create_dir(dir.path().join("worlds")).unwrap();
-    let lab = Path::new(env!("CARGO_MANIFEST_DIR")).join("config/worlds/lab.toml");
+    let lab = repo().join("config/worlds/lab.toml");
     std::fs::copy(lab, dir.path().join("worlds/lab.toml")).unwrap();
     let path = dir.path().join("dsloc.toml");
     std::fs::write(&path, edit(text)).unwrap();
@@ -39,7 +36,7 @@ fn the_shipped_config_checks_out() {
 
 #[test]
 fn the_simulator_config_differs_from_the_defaults_only_in_the_fusion_the_route_and_the_pace() {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("config/sim.toml");
+    let path = repo().join("config/sim.toml");
     let out = dsloc(&["check-config", "--config", path.to_str().unwrap()]);
     assert!(out.status.success(), "{}", stderr(&out));
     let mut fitted = dsloc::config::Config::load(&path).unwrap();

@@ -2,16 +2,8 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // tests fail by panicking
 
+use crate::support::dsloc;
 use std::path::Path;
-use std::process::{Command, Output};
-
-fn dsloc(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_dsloc"))
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .args(args)
-        .output()
-        .unwrap()
-}
 
 fn size(path: &Path) -> (u32, u32) {
     image::image_dimensions(path).unwrap()

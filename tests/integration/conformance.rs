@@ -4,6 +4,7 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // tests fail by panicking
 
+use crate::support::repo;
 use dsloc::config::{Backend, Config};
 use dsloc::devices::{self, Devices};
 use dsloc_hal::conformance;
@@ -11,7 +12,7 @@ use std::path::Path;
 use std::time::Duration;
 
 fn sim_config() -> Config {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("config/dsloc.toml");
+    let path = repo().join("config/dsloc.toml");
     let mut c = Config::load(&path).unwrap();
     assert_eq!(c.devices.backend, Backend::Sim);
     c.sim.base.time_scale = 0.02; // moves take milliseconds

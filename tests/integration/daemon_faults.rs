@@ -6,9 +6,7 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // tests fail by panicking
 
-use crate::support::daemon as daemon_support;
-
-use daemon_support::*;
+use crate::support::daemon::*;
 use dsloc::daemon::{run_on, NoObserver};
 use dsloc::devices;
 use dsloc::ipc::{DaemonState, PoseSubscriber};

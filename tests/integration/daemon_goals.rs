@@ -6,9 +6,9 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // tests fail by panicking
 
-use crate::support::daemon as daemon_support;
+use crate::support::{dsloc_command, repo};
 
-use daemon_support::*;
+use crate::support::daemon::*;
 use dsloc::ipc::{DaemonState, GoalRequest, Ipc, StatusReport, IPC_VERSION, SIMULATED};
 use dsloc_hal::Pose2;
 use std::path::Path;
@@ -20,7 +20,7 @@ fn idle_config(dir: &Path, prefix: &str) -> std::path::PathBuf {
     c.daemon.ipc_prefix = prefix.to_string();
     c.daemon.exit_when_done = false;
     c.daemon.route = Default::default();
-    c.sim.world = Path::new(env!("CARGO_MANIFEST_DIR")).join("config/worlds/lab.toml");
+    c.sim.world = repo().join("config/worlds/lab.toml");
     let path = dir.join("idle.toml");
     std::fs::write(&path, toml::to_string(&c).unwrap()).unwrap();
     path
@@ -84,7 +84,7 @@ fn goals_out_of_bounds_are_refused_across_processes() {
     assert!(log.contains("goal 3 refused: unknown kind 5"), "{log}");
 
     // `dsloc goal` cannot know the robot's pose: the daemon's refusal is its error.
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_dsloc"))
+    let out = dsloc_command()
         .args(["goal", "--x", "80", "--y", "0", "--prefix", &p, "--sequence", "8"])
         .output()
         .unwrap();

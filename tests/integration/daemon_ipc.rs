@@ -6,6 +6,7 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use crate::support::pyvenv;
+use crate::support::{dsloc_command, one_at_a_time, repo, Prefix};
 
 use std::collections::HashMap;
 use std::io::{BufRead, BufReader, Read};
@@ -17,47 +18,6 @@ use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
 const STEPS: usize = 8;
-
-fn repo() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
-
-fn dsloc() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_dsloc"))
-}
-
-/// A prefix no other test or run uses; at the end of the test (after its processes, so declare
-/// it first) the shared memory iceoryx2 keeps per prefix is removed (`*.global_mgmt`; nodes that
-/// ended cleanly removed the rest).
-struct Prefix(String);
-
-impl Prefix {
-    fn new(test: &str) -> Prefix {
-        let nanos = std::time::SystemTime::now()
-            .duration_since(std::time::UNIX_EPOCH)
-            .unwrap()
-            .subsec_nanos();
-        Prefix(format!("dsloc_it_{test}_{}_{nanos}_", std::process::id()))
-    }
-}
-
-impl std::ops::Deref for Prefix {
-    type Target = str;
-    fn deref(&self) -> &str {
-        &self.0
-    }
-}
-
-impl Drop for Prefix {
-    fn drop(&mut self) {
-        let Ok(entries) = std::fs::read_dir("/dev/shm") else { return };
-        for e in entries.flatten() {
-            if e.file_name().to_string_lossy().starts_with(&self.0) {
-                let _ = std::fs::remove_file(e.path());
-            }
-        }
-    }
-}
 
 #[allow(unsafe_code)]
 fn send_signal(child: &Child, signal: libc::c_int) {
@@ -204,7 +164,7 @@ impl Drop for Proc {
 /// `dsloc run` on the simulated lab (config/sim.toml unless `config`) under `prefix`.
 fn daemon(prefix: &str, config: Option<&Path>, max_steps: Option<usize>) -> Proc {
     let config = config.map(Path::to_path_buf).unwrap_or_else(|| repo().join("config/sim.toml"));
-    let mut cmd = dsloc();
+    let mut cmd = dsloc_command();
     cmd.arg("run").arg("--config").arg(&config);
     cmd.args(["--speedup", "20", "--ipc-prefix", prefix]);
     if let Some(n) = max_steps {
@@ -215,7 +175,7 @@ fn daemon(prefix: &str, config: Option<&Path>, max_steps: Option<usize>) -> Proc
 }
 
 fn echo(what: &str, prefix: &str, extra: &[&str]) -> Proc {
-    let mut cmd = dsloc();
+    let mut cmd = dsloc_command();
     cmd.args(["echo", what, "--prefix", prefix]).args(extra);
     Proc::spawn(&format!("dsloc echo {what}"), cmd)
 }
@@ -315,8 +275,9 @@ fn check_poses(who: &str, lines: &[String], steps: &[DaemonStep]) {
 
 #[test]
 fn python_and_rust_subscribers_in_other_processes_get_the_daemons_poses() {
+    let _one = one_at_a_time();
     let python = pyvenv_python();
-    let p = Prefix::new("pose");
+    let p = Prefix::new("dsloc_it_pose");
     let mut d = daemon(&p, None, Some(STEPS));
     // Right after the daemon starts, before its first pose (it opens the simulated devices
     // first): a subscriber that exists when a pose is published receives it.
@@ -367,7 +328,8 @@ fn step_cell<'a>(line: &'a str, name: &str) -> &'a str {
 
 #[test]
 fn echo_step_and_status_follow_the_loop() {
-    let p = Prefix::new("step");
+    let _one = one_at_a_time();
+    let p = Prefix::new("dsloc_it_step");
     let mut d = daemon(&p, None, Some(STEPS));
     let mut step = echo("step", &p, &["--timeout", "60"]);
     let mut status = echo("status", &p, &["--timeout", "60"]);
@@ -505,12 +467,14 @@ fn goal_config(dir: &Path) -> PathBuf {
 
 #[test]
 fn a_goal_moves_the_robot_and_sigterm_stops_the_daemon() {
+    let _one = one_at_a_time();
     let dir = tempfile::tempdir().unwrap();
     let config = goal_config(dir.path());
-    let p = Prefix::new("goal");
+    let p = Prefix::new("dsloc_it_goal");
 
     // Nobody listens yet: the goal would be lost, so `dsloc goal` refuses.
-    let out = dsloc().args(["goal", "--x", "0.6", "--y", "0", "--prefix", &p]).output().unwrap();
+    let out =
+        dsloc_command().args(["goal", "--x", "0.6", "--y", "0", "--prefix", &p]).output().unwrap();
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("no process subscribes"), "{out:?}");
 
@@ -530,7 +494,7 @@ fn a_goal_moves_the_robot_and_sigterm_stops_the_daemon() {
         "{}",
         status.report()
     );
-    let out = dsloc()
+    let out = dsloc_command()
         .args(["goal", "--x", "0.6", "--y", "0", "--prefix", &p, "--sequence", "7"])
         .output()
         .unwrap();

@@ -3,21 +3,22 @@
 //! the loop makes progress, STOPPING at the end.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
+use crate::support::{dsloc_command, one_at_a_time, repo, unique_prefix};
 use std::os::unix::net::UnixDatagram;
-use std::path::Path;
-use std::process::Command;
+
 use std::time::Duration;
 
 #[test]
 fn the_daemon_notifies_ready_status_watchdog_and_stopping() {
+    let _one = one_at_a_time();
     let dir = tempfile::tempdir().unwrap();
     let socket_path = dir.path().join("notify.sock");
     let socket = UnixDatagram::bind(&socket_path).unwrap();
     socket.set_read_timeout(Some(Duration::from_secs(60))).unwrap();
-    let config = Path::new(env!("CARGO_MANIFEST_DIR")).join("config/sim.toml");
-    let mut daemon = Command::new(env!("CARGO_BIN_EXE_dsloc"))
+    let config = repo().join("config/sim.toml");
+    let mut daemon = dsloc_command()
         .args(["run", "--config", config.to_str().unwrap(), "--max-steps", "3", "--speedup", "5"])
-        .args(["--ipc-prefix", &format!("dsloc_notify_{}_", std::process::id())])
+        .args(["--ipc-prefix", &unique_prefix("dsloc_notify")])
         .env("NOTIFY_SOCKET", &socket_path)
         // 0.2 s: the keeper thread pings every 0.1 s, several times over three steps.
         .env("WATCHDOG_USEC", "200000")

@@ -4,6 +4,8 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use crate::support;
+use crate::support::{one_at_a_time, repo};
+use dsloc::stats::quantile;
 
 use dsloc::config::Config;
 use dsloc::daemon::{self, Observer, RunOptions, StepEvent};
@@ -13,7 +15,7 @@ use dsloc::record::Recording;
 use dsloc_hal::geometry::wrap_angle;
 use dsloc_hal::sim::truth::GroundTruth;
 use dsloc_hal::Pose2;
-use std::path::Path;
+
 use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
 
@@ -54,15 +56,15 @@ impl Observer for Watch {
 
 /// config/sim.toml, faster, on an iceoryx2 prefix of the test's own.
 fn sim_config(test: &str) -> Config {
-    let mut c =
-        Config::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("config/sim.toml")).unwrap();
-    c.daemon.ipc_prefix = format!("dsloc_{test}_{}_", std::process::id());
+    let mut c = Config::load(&repo().join("config/sim.toml")).unwrap();
+    c.daemon.ipc_prefix = support::unique_prefix(&format!("dsloc_{test}"));
     c.sim.base.time_scale = 0.02;
     c
 }
 
 #[test]
 fn the_lab_route_is_driven_closed_loop_and_replays_bit_for_bit() {
+    let _one = one_at_a_time();
     let config = sim_config("route");
     let dir = tempfile::tempdir().unwrap();
     let recording = dir.path().join("run.mcap");
@@ -107,7 +109,7 @@ fn the_lab_route_is_driven_closed_loop_and_replays_bit_for_bit() {
     );
     let dz: Vec<f64> = watch.fused_errors.iter().map(|e| e.0).collect();
     let dth: Vec<f64> = watch.fused_errors.iter().map(|e| e.1).collect();
-    let (mz, mth) = (support::quantile(&dz, 0.5), support::quantile(&dth, 0.5));
+    let (mz, mth) = (quantile(&dz, 0.5), quantile(&dth, 0.5));
     println!(
         "fused step error median {mz:.2} mm {mth:.3}°, max {:.2} mm",
         dz.iter().cloned().fold(0.0, f64::max)
@@ -133,6 +135,7 @@ fn the_lab_route_is_driven_closed_loop_and_replays_bit_for_bit() {
 
 #[test]
 fn a_shutdown_request_stops_the_loop_and_closes_the_recording() {
+    let _one = one_at_a_time();
     let config = sim_config("shutdown");
     let dir = tempfile::tempdir().unwrap();
     let recording = dir.path().join("run.mcap");

@@ -2,16 +2,17 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // tests fail by panicking
 
+use crate::support::repo;
 use dsloc::config::{Backend, Config};
 use dsloc::devices::{self, OpenError};
 use dsloc_hal::sim::controller::{SimControllerOptions, SimWheelController};
 use dsloc_hal::sim::truth::GroundTruth;
 use dsloc_hal::ErrorKind;
-use std::path::Path;
+
 use std::time::{Duration, Instant};
 
 fn linux_config() -> Config {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("config/dsloc.toml");
+    let path = repo().join("config/dsloc.toml");
     let mut c = Config::load(&path).unwrap();
     c.devices.backend = Backend::Linux;
     c
@@ -49,7 +50,7 @@ fn an_unknown_camera_is_named() {
 
 #[test]
 fn the_sim_backend_opens_every_device() {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("config/dsloc.toml");
+    let path = repo().join("config/dsloc.toml");
     let d = devices::open(&Config::load(&path).unwrap()).unwrap();
     assert_eq!(d.laser.name(), "sim:laser");
     assert_eq!(d.stereo.name(), "sim:stereo");

@@ -7,6 +7,7 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // tests fail by panicking
 
+use crate::support::{dsloc_command, repo};
 use dsloc::config::Config;
 use dsloc::experiment::features::texture_sweep;
 use dsloc::experiment::methods::{Method, MethodParams};
@@ -16,18 +17,15 @@ use dsloc::experiment::sweep::{SummaryRow, SWEEP_COLUMNS};
 use dsloc::experiment::world::WorldText;
 use dsloc::experiment::WalkParams;
 use std::collections::HashMap;
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::path::Path;
+use std::process::Output;
 
-fn repo(p: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join(p)
-}
-
-fn dsloc(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_dsloc"))
+/// `dsloc ARGS --config config/sim.toml`, warnings only.
+fn dsloc_on_sim(args: &[&str]) -> Output {
+    dsloc_command()
         .args(args)
         .arg("--config")
-        .arg(repo("config/sim.toml"))
+        .arg(repo().join("config/sim.toml"))
         .env("DSLOC_LOG", "warn")
         .output()
         .unwrap()
@@ -38,7 +36,7 @@ fn run(name: &str, extra: &[&str]) -> (String, tempfile::TempDir) {
     let out = tempfile::tempdir().unwrap();
     let mut args = vec!["experiment", name, "--out", out.path().to_str().unwrap()];
     args.extend_from_slice(extra);
-    let o = dsloc(&args);
+    let o = dsloc_on_sim(&args);
     let stdout = String::from_utf8_lossy(&o.stdout).to_string();
     assert!(o.status.success(), "{stdout}\n{}", String::from_utf8_lossy(&o.stderr));
     (stdout, out)
@@ -176,7 +174,7 @@ fn bad_arguments_are_refused_with_a_clear_error() {
         (&["experiment", "fusion", "--out", dir, "--moves", "T500,X3"], "\"X3\""),
     ];
     for (args, says) in cases {
-        let o = dsloc(args);
+        let o = dsloc_on_sim(args);
         let stderr = String::from_utf8_lossy(&o.stderr);
         assert!(!o.status.success(), "{args:?} succeeded");
         assert!(stderr.contains(says), "{args:?}: {stderr}");
@@ -195,7 +193,7 @@ const TEXTURES: [f64; 3] = [1.0, 0.1, 0.02];
 
 #[test]
 fn on_many_trials_both_sensors_beat_the_paper_and_the_fusion_beats_each_sensor() {
-    let config = Config::load(&repo("config/sim.toml")).unwrap();
+    let config = Config::load(&repo().join("config/sim.toml")).unwrap();
     let world = WorldText::read(&config.world_path()).unwrap();
     let moves = parse_route(LAB_ROUTE).unwrap().into_iter().map(motion_of).collect();
     let template = WalkParams::from_config(&config, moves);
@@ -287,7 +285,7 @@ fn on_many_trials_both_sensors_beat_the_paper_and_the_fusion_beats_each_sensor()
 /// 1.39 mm against SIFT's 0.55); with it the fusion beats both sensors on Tz (0.37, 0.45).
 #[test]
 fn at_medium_overlap_the_odometry_outvotes_a_confident_wrong_match() {
-    let config = Config::load(&repo("config/sim.toml")).unwrap();
+    let config = Config::load(&repo().join("config/sim.toml")).unwrap();
     let world = WorldText::read(&config.world_path()).unwrap().world;
     let moves = parse_route(LAB_ROUTE).unwrap().into_iter().map(motion_of).collect();
     let template = WalkParams::from_config(&config, moves);

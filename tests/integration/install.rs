@@ -4,18 +4,12 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // tests fail by panicking
 
-use std::path::{Path, PathBuf};
+use crate::support::{dsloc_command, repo};
+use std::path::Path;
 use std::process::{Command, Output};
 
-fn repo() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
-
 fn check_config(path: &Path) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_dsloc"))
-        .args(["check-config", "--config", path.to_str().unwrap()])
-        .output()
-        .unwrap()
+    dsloc_command().args(["check-config", "--config", path.to_str().unwrap()]).output().unwrap()
 }
 
 /// `make install` of this test's binary (no cargo: nothing is built) into `destdir`.
@@ -95,7 +89,7 @@ fn the_uncalibrated_robot_configuration_serves_the_calibration() {
     let c = dsloc::config::Config::load(&robot).unwrap();
     assert_eq!(c.devices.backend, dsloc::config::Backend::Linux);
     let out = tempfile::tempdir().unwrap();
-    let capture = Command::new(env!("CARGO_BIN_EXE_dsloc"))
+    let capture = dsloc_command()
         .args(["capture", "--views", "1", "--config", robot.to_str().unwrap(), "--calibration"])
         .arg(out.path().join("views"))
         .output()

@@ -5,6 +5,7 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
+use crate::support::repo;
 use dsloc::ipc::{
     FrameHeader, GoalRequest, PoseStamped, SensorReport, StatusReport, StepReport, IPC_VERSION,
 };
@@ -124,10 +125,6 @@ fn type_names_are_versioned_and_explicit() {
     ];
     let got: Vec<(&str, &str)> = layouts().iter().map(|l| (l.name, l.type_name)).collect();
     assert_eq!(got, expected);
-}
-
-fn repo() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
 
 /// The size a Rust doc comment states for `ty` in `file` (`... #[repr(C)]`; N bytes.`).

@@ -3,16 +3,17 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
+use crate::support::{dsloc_command, unique_prefix};
 use dsloc::ipc::{PosePublisher, PoseStamped, IPC_VERSION};
 use dsloc_hal::Pose2;
 use nalgebra::Matrix3;
-use std::process::{Command, Stdio};
+use std::process::Stdio;
 use std::time::{Duration, Instant};
 
 #[test]
 fn poses_reach_a_subscriber_in_another_process() {
-    let prefix = format!("dsloc_test_{}_", std::process::id());
-    let mut child = Command::new(env!("CARGO_BIN_EXE_dsloc"))
+    let prefix = unique_prefix("dsloc_test");
+    let mut child = dsloc_command()
         .args(["echo", "pose", "--prefix", &prefix, "--count", "3", "--timeout", "20"])
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())

@@ -19,7 +19,8 @@ use rand::SeedableRng;
 use rand_pcg::Pcg64;
 
 use crate::support;
-use support::{lab_path, motion_of, odometry, quantile, ROUTE};
+use dsloc::stats::quantile;
+use support::{lab_path, motion_of, odometry, ROUTE};
 
 fn world() -> World {
     World::load(&lab_path()).unwrap()

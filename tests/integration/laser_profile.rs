@@ -2,10 +2,12 @@
 //! The laser path from rendered frames to profiles, on the simulator: accuracy on a wall, a
 //! box corner, the lab route, bad frames and ambient subtraction.
 
+use crate::support::repo;
 use dsloc::laser::profile::{profile_from_frame, LaserError, ProfileParams};
 use dsloc::laser::stripe::{extract_stripe, StripeError, StripeParams};
 use dsloc::laser::triangulate::{TriangulationError, TriangulationParams};
 use dsloc::laser::Profile;
+use dsloc::stats::quantile;
 use dsloc_hal::sim::laser::{render_laser, LaserSimParams};
 use dsloc_hal::sim::world::World;
 use dsloc_hal::{FrameMeta, GrayImage, LaserFrame, Pose2};
@@ -59,11 +61,6 @@ fn profile(world: &World, pose: &Pose2, seed: u64) -> Result<Profile, LaserError
     Ok(prof)
 }
 
-fn quantile(mut v: Vec<f64>, q: f64) -> f64 {
-    v.sort_by(f64::total_cmp);
-    v[((v.len() - 1) as f64 * q).round() as usize]
-}
-
 #[test]
 fn wall_points_lie_on_the_wall_and_make_no_corner() {
     for (i, &d) in [600.0, 1000.0, 1500.0].iter().enumerate() {
@@ -79,7 +76,7 @@ fn wall_points_lie_on_the_wall_and_make_no_corner() {
                 (z - d).abs()
             }));
         }
-        let (median, p99) = (quantile(errors.clone(), 0.5), quantile(errors, 0.99));
+        let (median, p99) = (quantile(&errors, 0.5), quantile(&errors, 0.99));
         println!("wall at {d} mm: median error {median:.2} mm, p99 {p99:.2} mm");
         assert!(median < 3.0 && p99 < 12.0, "wall at {d}: median {median}, p99 {p99}");
     }
@@ -100,12 +97,12 @@ fn a_box_corner_gives_one_corner_where_it_is() {
         assert!((c.angle_rad.to_degrees() - 90.0).abs() < 5.0, "{c:?}");
     }
     println!("box corner misses (mm): {misses:.2?}");
-    assert!(quantile(misses.clone(), 0.5) < 5.0 && quantile(misses, 1.0) < 10.0);
+    assert!(quantile(&misses, 0.5) < 5.0 && quantile(&misses, 1.0) < 10.0);
 }
 
 #[test]
 fn lab_route_poses_see_corners_within_range() {
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("config/worlds/lab.toml");
+    let path = repo().join("config/worlds/lab.toml");
     let world = World::load(&path).unwrap();
     let cam = dsloc_hal::sim::default_rig().laser.mount.position_mm;
     let poses = [Pose2::new(0.0, 0.0, 0.0), Pose2::new(1200.0, 0.0, 60f64.to_radians())];

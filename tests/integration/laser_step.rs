@@ -3,6 +3,7 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // tests fail by panicking
 
+use crate::support::repo;
 use dsloc::laser::profile::LaserError;
 use dsloc::laser::stripe::StripeError;
 use dsloc::laser::tricp::ModelTree;
@@ -10,11 +11,9 @@ use dsloc::laser::{laser_step, LaserFailure, LaserParams};
 use dsloc_hal::sim::laser::{render_laser, LaserSimParams};
 use dsloc_hal::sim::world::World;
 use dsloc_hal::{FrameMeta, GrayImage, LaserFrame, Pose2};
-use std::path::Path;
 
 fn lab_frame(pose: &Pose2, seq: u64) -> LaserFrame {
-    let world =
-        World::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("config/worlds/lab.toml")).unwrap();
+    let world = World::load(&repo().join("config/worlds/lab.toml")).unwrap();
     let rig = dsloc_hal::sim::default_rig();
     let (on, off) = render_laser(&world, &rig.laser, &LaserSimParams::default(), pose, seq);
     LaserFrame { meta: FrameMeta::default(), laser_on: on, laser_off: off }
@@ -88,9 +87,7 @@ fn a_non_finite_guess_is_refused_not_used() {
 
 #[test]
 fn a_single_straight_wall_is_flagged_unobservable_along_it() {
-    let world =
-        World::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("config/worlds/corridor.toml"))
-            .unwrap();
+    let world = World::load(&repo().join("config/worlds/corridor.toml")).unwrap();
     let rig = dsloc_hal::sim::default_rig();
     let params = LaserParams::default();
     let render = |pose: &Pose2, seq| {

@@ -4,17 +4,13 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // tests fail by panicking
 
+use crate::support::{dsloc_command, one_at_a_time, Prefix};
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Output;
 
-/// `dsloc ARGS` from the repository's root, logs at their default level.
-fn dsloc(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_dsloc"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .env_remove("DSLOC_LOG")
-        .output()
-        .unwrap()
+/// `dsloc ARGS` from the repository's root, logs at their default level (`DSLOC_LOG` unset).
+fn plain(args: &[&str]) -> Output {
+    dsloc_command().args(args).env_remove("DSLOC_LOG").output().unwrap()
 }
 
 /// The standard output of a run that must succeed.
@@ -56,41 +52,17 @@ fn assert_fails_fast(o: &Output, folder: &Path, blocker: &Path, what: &str) {
     assert_eq!(String::from_utf8_lossy(&o.stdout), "", "{what}: printed before failing");
 }
 
-/// Files in /dev/shm of the iceoryx2 prefix `prefix`.
-fn shared_memory_of(prefix: &str) -> Vec<String> {
-    std::fs::read_dir("/dev/shm")
-        .map(|entries| {
-            entries
-                .flatten()
-                .map(|e| e.file_name().to_string_lossy().into_owned())
-                .filter(|n| n.starts_with(prefix))
-                .collect()
-        })
-        .unwrap_or_default()
-}
-
-/// Removes the shared memory a prefix leaves behind (nodes that ended cleanly leave their
-/// `*.global_mgmt`).
-struct Prefix(String);
-
-impl Drop for Prefix {
-    fn drop(&mut self) {
-        for name in shared_memory_of(&self.0) {
-            let _ = std::fs::remove_file(Path::new("/dev/shm").join(name));
-        }
-    }
-}
-
 #[test]
 fn run_creates_the_folders_of_its_recording_and_maps_and_calibrate_errors_its_fragment() {
+    let _one = one_at_a_time();
     let tmp = tempfile::tempdir().unwrap();
     let record = tmp.path().join("a/b/run.mcap");
     let maps = tmp.path().join("c/d/maps");
-    let prefix = Prefix(format!("dsloc_out_run_{}_", std::process::id()));
+    let prefix = Prefix::new("dsloc_out_run");
     let args = ["run", "--config", "config/sim.toml", "--max-steps", "3", "--speedup", "20"];
     let mut args = args.to_vec();
-    args.extend(["--ipc-prefix", &prefix.0, "--record", s(&record), "--maps", s(&maps)]);
-    let out = stdout_of(&dsloc(&args), "run");
+    args.extend(["--ipc-prefix", &*prefix, "--record", s(&record), "--maps", s(&maps)]);
+    let out = stdout_of(&plain(&args), "run");
     let line = wrote_line(&out, s(&record));
     assert!(line.contains("(3 steps, ") && line.ends_with(" MB)"), "{line}");
     assert!(std::fs::metadata(&record).unwrap().len() > 100_000, "a recording of 3 steps");
@@ -102,35 +74,36 @@ fn run_creates_the_folders_of_its_recording_and_maps_and_calibrate_errors_its_fr
     // The 2 moves of the recording are enough for a fit.
     let fragment = tmp.path().join("e/f/errors.toml");
     let args = ["calibrate-errors", "--recording", s(&record), "--out", s(&fragment)];
-    let out = stdout_of(&dsloc(&args), "calibrate-errors");
+    let out = stdout_of(&plain(&args), "calibrate-errors");
     wrote_line(&out, s(&fragment));
     assert!(std::fs::read_to_string(&fragment).unwrap().contains("[fusion"));
 }
 
 #[test]
 fn run_with_an_output_it_cannot_create_opens_no_device_and_no_shared_memory() {
+    let _one = one_at_a_time();
     let (tmp, blocker) = with_blocker();
-    let prefix = Prefix(format!("dsloc_out_fail_{}_", std::process::id()));
-    let run = ["run", "--config", "config/sim.toml", "--ipc-prefix", &prefix.0];
+    let prefix = Prefix::new("dsloc_out_fail");
+    let run = ["run", "--config", "config/sim.toml", "--ipc-prefix", &*prefix];
     for (flag, output, folder) in [
         ("--record", blocker.join("sub/run.mcap"), blocker.join("sub")),
         ("--maps", blocker.join("sub/maps"), blocker.join("sub/maps")),
     ] {
         let mut args = run.to_vec();
         args.extend([flag, s(&output)]);
-        let o = dsloc(&args);
+        let o = plain(&args);
         // No "devices open" log, no step header: the error is all there is.
         assert_fails_fast(&o, &folder, &blocker, flag);
-        assert_eq!(shared_memory_of(&prefix.0), Vec::<String>::new(), "{flag}");
+        assert_eq!(prefix.shared_memory(), Vec::<String>::new(), "{flag}");
     }
     // A recording that names a folder.
-    let o = dsloc(&[&run[..], &["--record", s(tmp.path())]].concat());
+    let o = plain(&[&run[..], &["--record", s(tmp.path())]].concat());
     assert_eq!(o.status.code(), Some(1));
     let expected =
         format!("dsloc: error: {}: is a folder; give a file name\n", tmp.path().display());
     assert_eq!(String::from_utf8_lossy(&o.stderr), expected);
     assert_eq!(String::from_utf8_lossy(&o.stdout), "");
-    assert_eq!(shared_memory_of(&prefix.0), Vec::<String>::new());
+    assert_eq!(prefix.shared_memory(), Vec::<String>::new());
 }
 
 /// Each command with an output under SUB, a folder that cannot be made; MISSING is a folder
@@ -164,7 +137,7 @@ fn every_other_command_stops_at_an_output_folder_it_cannot_create() {
     for command in FAILING {
         let command = command.replace("SUB", s(&sub)).replace("MISSING", s(&missing));
         let args: Vec<&str> = command.split_whitespace().collect();
-        assert_fails_fast(&dsloc(&args), &sub, &blocker, &command);
+        assert_fails_fast(&plain(&args), &sub, &blocker, &command);
     }
     // Each of scanmatch's other outputs; the good trajectory is not written either.
     let good = tmp.path().join("traj.tum");
@@ -172,7 +145,7 @@ fn every_other_command_stops_at_an_output_folder_it_cannot_create() {
     for flag in ["--reference-out", "--odometry-out", "--pairs-out"] {
         let bad = sub.join("x");
         let args = ["scanmatch", "--carmen", log, "--out", s(&good), flag, s(&bad)];
-        assert_fails_fast(&dsloc(&args), &sub, &blocker, flag);
+        assert_fails_fast(&plain(&args), &sub, &blocker, flag);
         assert!(!good.exists(), "{flag}: wrote the trajectory before failing");
     }
 }
@@ -182,7 +155,7 @@ fn experiment_creates_its_out_folder() {
     let tmp = tempfile::tempdir().unwrap();
     let dir = tmp.path().join("a/b");
     let args = ["experiment", "overlap", "--trials", "1", "--steps", "1", "--levels", "1"];
-    let out = stdout_of(&dsloc(&[&args[..], &["--out", s(&dir)]].concat()), "experiment");
+    let out = stdout_of(&plain(&[&args[..], &["--out", s(&dir)]].concat()), "experiment");
     for name in ["overlap.csv", "overlap.png"] {
         wrote_line(&out, s(&dir.join(name)));
         assert!(dir.join(name).is_file(), "{name}");
@@ -194,19 +167,19 @@ fn sim_render_route_and_pairs_create_their_folders() {
     let tmp = tempfile::tempdir().unwrap();
     let render = tmp.path().join("render/deep");
     let out =
-        stdout_of(&dsloc(&["sim", "render", "--pose", "0,0,0", "--out", s(&render)]), "render");
+        stdout_of(&plain(&["sim", "render", "--pose", "0,0,0", "--out", s(&render)]), "render");
     assert!(wrote_line(&out, &format!("{}/", render.display())).contains("(5 images, "), "{out}");
     assert!(render.join("top.png").is_file());
 
     let maps = tmp.path().join("route/maps");
     let args = ["sim", "route", "--moves", "T500", "--speedup", "50", "--maps", s(&maps)];
-    let out = stdout_of(&dsloc(&args), "route");
+    let out = stdout_of(&plain(&args), "route");
     wrote_line(&out, &format!("{}/", maps.display()));
     assert!(maps.join("maps.png").is_file());
 
     let pairs = tmp.path().join("pairs/deep/pairs.jsonl");
     let args = ["sim", "pairs", "--steps", "1", "--out", s(&pairs)];
-    let out = stdout_of(&dsloc(&args), "pairs");
+    let out = stdout_of(&plain(&args), "pairs");
     assert!(wrote_line(&out, s(&pairs)).contains("(1 pair, "), "{out}");
     assert_eq!(std::fs::read_to_string(&pairs).unwrap().lines().count(), 1);
 }
@@ -231,7 +204,7 @@ fn scanmatch_creates_the_folders_of_all_its_outputs() {
         "--pairs-out",
         s(&paths[3]),
     ];
-    let out = stdout_of(&dsloc(&args), "scanmatch");
+    let out = stdout_of(&plain(&args), "scanmatch");
     for (path, what) in paths.iter().zip(["2 poses", "2 poses", "2 poses", "1 pair"]) {
         let line = wrote_line(&out, s(path));
         assert!(line.contains(&format!("({what}, ")), "{line}");
@@ -244,7 +217,7 @@ fn capture_creates_its_folder() {
     let tmp = tempfile::tempdir().unwrap();
     let dir = tmp.path().join("session/one");
     let args = ["capture", "--config", "config/sim.toml", "--views", "1", "--interval-s", "0"];
-    let out = stdout_of(&dsloc(&[&args[..], &["--calibration", s(&dir)]].concat()), "capture");
+    let out = stdout_of(&plain(&[&args[..], &["--calibration", s(&dir)]].concat()), "capture");
     let line = wrote_line(&out, &format!("{}/", dir.display()));
     assert!(line.contains("(1 view, 4 images, "), "{line}");
     for folder in ["left", "right", "off", "on"] {
@@ -253,7 +226,7 @@ fn capture_creates_its_folder() {
     // A rotation sequence, with its poses.
     let dir = tmp.path().join("session/turns");
     let args = ["capture", "--config", "config/sim.toml", "--moves", "R15", "--interval-s", "0"];
-    let out = stdout_of(&dsloc(&[&args[..], &["--calibration", s(&dir)]].concat()), "capture");
+    let out = stdout_of(&plain(&[&args[..], &["--calibration", s(&dir)]].concat()), "capture");
     let line = wrote_line(&out, &format!("{}/", dir.display()));
     assert!(line.contains("(2 views, 8 images and poses.csv, "), "{line}");
     assert_eq!(std::fs::read_to_string(dir.join("poses.csv")).unwrap().lines().count(), 3);
@@ -263,13 +236,13 @@ fn capture_creates_its_folder() {
 fn calibration_views_and_fragments_create_their_folders() {
     let tmp = tempfile::tempdir().unwrap();
     let stereo = tmp.path().join("views/stereo");
-    let out = stdout_of(&dsloc(&["calibrate", "sim-views", "--out", s(&stereo)]), "sim-views");
+    let out = stdout_of(&plain(&["calibrate", "sim-views", "--out", s(&stereo)]), "sim-views");
     let line = wrote_line(&out, &format!("{}/", stereo.display()));
     assert!(line.contains("(12 views, 24 images, "), "{line}");
     assert!(stereo.join("right/011.png").is_file());
     let views = tmp.path().join("views/laser");
     let args = ["calibrate", "sim-views", "--camera", "laser", "--out", s(&views)];
-    let out = stdout_of(&dsloc(&args), "sim-views");
+    let out = stdout_of(&plain(&args), "sim-views");
     assert!(wrote_line(&out, &format!("{}/", views.display())).contains(" views, "), "{out}");
     let board = ["--board", "9x6", "--square", "30"];
     for command in ["laser", "camera"] {
@@ -277,13 +250,13 @@ fn calibration_views_and_fragments_create_their_folders() {
         let args =
             [&["calibrate", command, "--images", s(&views)][..], &board, &["--out", s(&fragment)]]
                 .concat();
-        let out = stdout_of(&dsloc(&args), command);
+        let out = stdout_of(&plain(&args), command);
         wrote_line(&out, s(&fragment));
         assert!(fragment.is_file(), "{command}");
     }
     let sequence = tmp.path().join("sequence/left");
     let args = ["calibrate", "sim-sequence", "--moves", "R15", "--out", s(&sequence)];
-    let out = stdout_of(&dsloc(&args), "sim-sequence");
+    let out = stdout_of(&plain(&args), "sim-sequence");
     let line = wrote_line(&out, &format!("{}/", sequence.display()));
     assert!(line.contains("(2 images and poses.csv, "), "{line}");
     assert!(sequence.join("poses.csv").is_file());

@@ -8,7 +8,7 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // tests fail by panicking
 
-use crate::support::fuzz;
+use crate::support::{fuzz, temp_dir, TestDir};
 
 use dsloc::dataset::{CarmenError, CarmenLog};
 use proptest::prelude::*;
@@ -59,7 +59,7 @@ static GZIP: LazyLock<Vec<u8>> = LazyLock::new(|| {
 });
 
 /// The folder of the files read, one per property (they run in parallel).
-static DIR: LazyLock<tempfile::TempDir> = LazyLock::new(fuzz::temp_dir);
+static DIR: LazyLock<TestDir> = LazyLock::new(|| temp_dir("parse_carmen"));
 
 /// What every log that reads must be: finite poses, finite profiles.
 fn check_finite(log: &CarmenLog) -> Result<(), TestCaseError> {

@@ -5,7 +5,8 @@
 //! `[sim.*]`, ...), each group a document of its own, so that a case costs tens of µs.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // tests fail by panicking
 
-use crate::support::fuzz;
+use crate::support::repo;
+use crate::support::{fuzz, temp_dir, TestDir};
 
 use dsloc::config::{Config, ConfigError};
 use proptest::prelude::*;
@@ -26,7 +27,7 @@ struct Group {
 }
 
 static GROUPS: LazyLock<Vec<Group>> = LazyLock::new(|| {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("config/dsloc.toml");
+    let path = repo().join("config/dsloc.toml");
     let text = std::fs::read_to_string(path).unwrap();
     // (the document's last table, its text)
     let mut texts: Vec<(Option<String>, String)> = vec![(None, String::new())];
@@ -68,12 +69,12 @@ fn header(line: &str) -> Option<&str> {
 
 /// A folder with the world the documents name, and where each case writes its files.
 struct Folder {
-    _dir: tempfile::TempDir,
+    _dir: TestDir,
     config: PathBuf,
 }
 
 fn folder() -> Folder {
-    let dir = fuzz::temp_dir();
+    let dir = temp_dir("parse_config");
     std::fs::create_dir(dir.path().join("worlds")).unwrap();
     std::fs::write(dir.path().join("worlds/lab.toml"), WORLD).unwrap();
     let config = dir.path().join("dsloc.toml");

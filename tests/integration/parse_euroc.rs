@@ -6,7 +6,7 @@
 //! `data.csv` refuses the folder at that row; a folder that opens has every row intact.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // tests fail by panicking
 
-use crate::support::fuzz;
+use crate::support::{fuzz, temp_dir, TestDir};
 
 mod csv;
 mod yaml;
@@ -36,14 +36,14 @@ static CSV: LazyLock<String> = LazyLock::new(|| {
 
 /// A folder with both cameras, where each test thread's cases rewrite one file.
 struct Folder {
-    dir: tempfile::TempDir,
+    dir: TestDir,
     /// The file of cam0 the last case rewrote.
     spoiled: std::cell::Cell<Option<&'static str>>,
 }
 
 impl Folder {
     fn new() -> Folder {
-        let dir = fuzz::temp_dir();
+        let dir = temp_dir("parse_euroc");
         for (cam, yaml) in [("cam0", CAM0), ("cam1", CAM1)] {
             let cam = dir.path().join("mav0").join(cam);
             std::fs::create_dir_all(&cam).unwrap();

@@ -5,7 +5,7 @@
 //! [`RecordError`] naming the file; a file cut anywhere ends with [`RecordError::Truncated`].
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // tests fail by panicking
 
-use crate::support::fuzz;
+use crate::support::{fuzz, temp_dir, TestDir};
 
 use dsloc::record::{Compression, RecordError, Recorded, Recorder, Recording};
 use dsloc_hal::{FrameMeta, GrayImage, LaserFrame, Move, Odometry, Pose2, Stamp, StereoFrame};
@@ -123,8 +123,8 @@ static FIXTURES: LazyLock<Vec<Fixture>> = LazyLock::new(|| {
 
 thread_local! {
     /// Each test thread's file.
-    static FILE: (tempfile::TempDir, PathBuf) = {
-        let dir = fuzz::temp_dir();
+    static FILE: (TestDir, PathBuf) = {
+        let dir = temp_dir("parse_mcap");
         let path = dir.path().join("case.mcap");
         (dir, path)
     };

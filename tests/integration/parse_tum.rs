@@ -6,7 +6,7 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // tests fail by panicking
 
-use crate::support::fuzz;
+use crate::support::{fuzz, temp_dir, TestDir};
 
 use dsloc::eval::{
     format_trajectory, parse_trajectory, read_trajectory, ScanIndex, StampedPose, Trajectory,
@@ -46,7 +46,7 @@ static VALID: LazyLock<Trajectory> =
     LazyLock::new(|| dsloc::eval::parse_trajectory(&TEXT, Path::new("valid.tum")).unwrap());
 
 /// The folder of the files read, one per property (they run in parallel).
-static DIR: LazyLock<tempfile::TempDir> = LazyLock::new(fuzz::temp_dir);
+static DIR: LazyLock<TestDir> = LazyLock::new(|| temp_dir("parse_tum"));
 
 /// Read `bytes` as the file `name` and check what the reader promises, the damage starting at
 /// line `damaged`; the trajectory when it reads. Text is parsed as [`read_trajectory`] parses it after reading; only bytes that

@@ -8,6 +8,7 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use crate::support::pyvenv;
+use crate::support::{dsloc_command, one_at_a_time, repo, Prefix};
 
 use foxglove::messages::RawImage;
 use foxglove::Encode;
@@ -19,10 +20,6 @@ use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
 const STEPS: usize = 3;
-
-fn repo() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
 
 /// The interpreter of `make pyvenv`, with the checker's packages: missing is a failure.
 fn pyvenv_python() -> PathBuf {
@@ -89,39 +86,15 @@ fn table(stdout: &str) -> BTreeMap<String, Row> {
         .collect()
 }
 
-/// An iceoryx2 prefix of this test only; its shared memory is removed at the end.
-struct Prefix(String);
-
-impl Prefix {
-    fn new(test: &str) -> Prefix {
-        let nanos = std::time::SystemTime::now()
-            .duration_since(std::time::UNIX_EPOCH)
-            .unwrap()
-            .subsec_nanos();
-        Prefix(format!("dsloc_rf_{test}_{}_{nanos}_", std::process::id()))
-    }
-}
-
-impl Drop for Prefix {
-    fn drop(&mut self) {
-        let Ok(entries) = std::fs::read_dir("/dev/shm") else { return };
-        for e in entries.flatten() {
-            if e.file_name().to_string_lossy().starts_with(&self.0) {
-                let _ = std::fs::remove_file(e.path());
-            }
-        }
-    }
-}
-
 /// `dsloc run` on the simulated lab for `STEPS` steps, recording to `file`; its stdout.
 fn record_a_run(dir: &Path, file: &Path) -> String {
-    let prefix = Prefix::new("run");
+    let prefix = Prefix::new("dsloc_rf_run");
     let (stdout, stderr) = (dir.join("run.stdout"), dir.join("run.stderr"));
-    let mut child = Command::new(env!("CARGO_BIN_EXE_dsloc"))
+    let mut child = dsloc_command()
         .arg("run")
         .arg("--config")
         .arg(repo().join("config/sim.toml"))
-        .args(["--speedup", "20", "--ipc-prefix", &prefix.0])
+        .args(["--speedup", "20", "--ipc-prefix", &*prefix])
         .args(["--max-steps", &STEPS.to_string()])
         .arg("--record")
         .arg(file)
@@ -152,6 +125,7 @@ fn record_a_run(dir: &Path, file: &Path) -> String {
 
 #[test]
 fn the_daemons_recording_reads_as_foxglove_reads_it() {
+    let _one = one_at_a_time();
     let dir = tempfile::tempdir().unwrap();
     let file = dir.path().join("run.mcap");
     let run = record_a_run(dir.path(), &file);

@@ -4,6 +4,7 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // tests fail by panicking
 
+use crate::support::repo;
 use dsloc::record::{Compression, RecordError, Recorded, Recorder, Recording};
 use dsloc_hal::{FrameMeta, GrayImage, LaserFrame, Move, Odometry, Pose2, Stamp, StereoFrame};
 use std::path::Path;
@@ -214,8 +215,7 @@ fn write_cost_per_step() {
     use dsloc_hal::sim::stereo::{render_stereo, StereoSimParams};
     use dsloc_hal::sim::world::World;
 
-    let world =
-        World::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("config/worlds/lab.toml")).unwrap();
+    let world = World::load(&repo().join("config/worlds/lab.toml")).unwrap();
     let rig = dsloc_hal::sim::default_rig();
     let route = [700.0, 500.0, -20.0, -40.0, -30.0, 600.0, 400.0, -30.0, -30.0, -30.0];
     let mut pose = Pose2::default();

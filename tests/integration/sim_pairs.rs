@@ -5,17 +5,15 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // tests fail by panicking
 
+use crate::support::{dsloc_command, repo};
+use dsloc::stats::median;
 use serde_json::Value;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-fn repo() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
-
 /// `dsloc sim pairs` on config/sim.toml; its lines.
 fn sim_pairs(out: &Path, steps: usize, seed: u64, icp: &str) -> Vec<Value> {
-    let o = Command::new(env!("CARGO_BIN_EXE_dsloc"))
+    let o = dsloc_command()
         .current_dir(repo())
         .args(["sim", "pairs", "--config", "config/sim.toml", "--out", out.to_str().unwrap()])
         .args(["--steps", &steps.to_string(), "--seed", &seed.to_string(), "--icp", icp])
@@ -52,13 +50,6 @@ fn used(l: &Value) -> &Value {
     } else {
         &l["guess"]
     }
-}
-
-fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(f64::total_cmp);
-    let pos = 0.5 * (v.len() - 1) as f64;
-    let (lo, hi) = (pos.floor() as usize, pos.ceil() as usize);
-    v[lo] + (pos - lo as f64) * (v[hi] - v[lo])
 }
 
 #[test]
@@ -111,7 +102,7 @@ fn pairs_carry_the_guess_the_estimate_and_the_truth() {
             odo_r.push(or);
         }
     }
-    let (et, er, ot, or) = (median(est_t), median(est_r), median(odo_t), median(odo_r));
+    let (et, er, ot, or) = (median(&est_t), median(&est_r), median(&odo_t), median(&odo_r));
     println!(
         "medians: TrICP {et:.2} mm {er:.3}°; odometry {ot:.2} mm on translations, {or:.3}° on \
          rotations"
@@ -166,11 +157,11 @@ fn same_seed_same_pairs_and_the_script_scores_them() {
         assert_eq!(row["pairs"], 4);
         let t: Vec<f64> =
             lines.iter().map(|l| error(motion(&l["truth"]), motion(used(l))).0).collect();
-        let want = median(t);
+        let want = median(&t);
         let got = row["t_mm"][0].as_f64().unwrap();
         assert!((got - want).abs() < 1e-6, "{}: median {got} mm, this test: {want}", row["method"]);
         let times: Vec<f64> = lines.iter().map(|l| l["time_us"].as_f64().unwrap()).collect();
-        assert!((row["median_us"].as_f64().unwrap() - median(times)).abs() < 1e-6, "{row}");
+        assert!((row["median_us"].as_f64().unwrap() - median(&times)).abs() < 1e-6, "{row}");
         // Each method's trajectory, composed from the pairs, for `dsloc eval-rpe`.
         let name = row["method"].as_str().unwrap().replace(' ', "_");
         let tum = std::fs::read_to_string(out.join(format!("{name}.tum"))).unwrap();

@@ -2,9 +2,11 @@
 //! in the paper's ranges, from noisy odometry guesses.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
+use crate::support::repo;
 use dsloc::laser::tricp::synth::{self, Scanner, Wall};
 use dsloc::laser::tricp::{trimmed_icp, Degeneracy, IcpEstimate, ModelTree, TricpParams};
 use dsloc::laser::{Profile, ProfilePoint};
+use dsloc::stats::quantile;
 use dsloc_hal::Pose2;
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64;
@@ -47,11 +49,6 @@ struct Errors {
     not_converged: usize,
     /// Worst translation error among estimates flagged well constrained and converged.
     worst_confident_mm: f64,
-}
-
-fn median(v: &mut [f64]) -> f64 {
-    v.sort_by(f64::total_cmp);
-    v[v.len() / 2]
 }
 
 /// Run `TRIALS` seeded alignments of `walls`; `crop` keeps that middle fraction of the model.
@@ -103,7 +100,8 @@ fn trials(
 }
 
 fn report(name: &str, e: &mut Errors) -> (f64, f64) {
-    let (t, r) = (median(&mut e.trans_mm), median(&mut e.rot_deg));
+    // The upper median (nearest rank) of the 60 trials.
+    let (t, r) = (quantile(&e.trans_mm, 0.5), quantile(&e.rot_deg, 0.5));
     let worst = e.trans_mm.last().copied().unwrap_or(0.0);
     eprintln!(
         "{name}: median {t:.3} mm / {r:.4}°, worst {worst:.1} mm, degenerate {}, not converged {}, worst confident {:.1} mm",
@@ -162,7 +160,7 @@ fn trimming_beats_plain_icp_on_partial_overlap() {
 /// two poses, instead of running to the cap and being thrown away.
 #[test]
 fn a_limit_cycle_of_the_trim_ends_the_iteration() {
-    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let root = repo();
     let log =
         dsloc::dataset::carmen::CarmenLog::open(&root.join("tests/data/intel-cycle.log")).unwrap();
     let config = dsloc::config::Config::load(&root.join("config/intel.toml")).unwrap();

@@ -24,7 +24,8 @@ use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64;
 
 use crate::support;
-use support::{lab_text, motion_of, odometry, quantile, substitute, ROUTE};
+use dsloc::stats::{mean, quantile};
+use support::{lab_text, motion_of, odometry, substitute, ROUTE};
 
 /// The lab with every `features_per_m2` scaled by `factor`.
 fn scaled_lab(text: &str, factor: f64) -> World {
@@ -153,15 +154,6 @@ fn walk(world: &World, seed: u64, perturbed: bool, params: &VisionParams) -> Vec
         prev = view;
     }
     out
-}
-
-fn mean(v: impl Iterator<Item = f64>) -> f64 {
-    let (s, n) = v.fold((0.0, 0usize), |(s, n), x| (s + x, n + 1));
-    if n == 0 {
-        f64::NAN
-    } else {
-        s / n as f64
-    }
 }
 
 fn errs(trials: &[&Trial], axis: usize) -> Vec<f64> {

@@ -8,7 +8,9 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
+use crate::support::repo;
 use dsloc::dataset::euroc::{write_folder, EurocStereo};
+use dsloc::stats::quantile;
 use dsloc::vision::{vision_step, Rectifier, StereoView, VisionParams};
 use dsloc_hal::geometry::wrap_angle;
 use dsloc_hal::sim::raycast::RayCaster;
@@ -17,7 +19,6 @@ use dsloc_hal::sim::unrectified::render_unrectified_stereo;
 use dsloc_hal::sim::world::World;
 use dsloc_hal::{Intrinsics, Pose2, StereoCalibration};
 use nalgebra::{UnitQuaternion, Vector3};
-use std::path::Path;
 
 /// A EuRoC-like pair: 752×480, f ≈ 458 px, strong barrel distortion, 0.8° between the cameras,
 /// 110 mm baseline.
@@ -46,16 +47,9 @@ fn euroc_like_rig() -> StereoCalibration {
     }
 }
 
-fn quantile(v: &[f64], q: f64) -> f64 {
-    let mut v = v.to_vec();
-    v.sort_by(f64::total_cmp);
-    v[((v.len() - 1) as f64 * q).round() as usize]
-}
-
 #[test]
 fn a_generated_euroc_folder_rectifies_and_gives_the_motion() {
-    let world =
-        World::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("config/worlds/lab.toml")).unwrap();
+    let world = World::load(&repo().join("config/worlds/lab.toml")).unwrap();
     let calib = euroc_like_rig();
     // Standing still twice (different sensor noise), then 300 mm forward, then 20 mm more.
     let poses = [
@@ -128,8 +122,7 @@ fn a_generated_euroc_folder_rectifies_and_gives_the_motion() {
 fn the_rectified_and_the_distorted_cameras_agree_on_the_landmarks() {
     // The same scene through the simulator's rectified pair and through the distorted
     // EuRoC-like pair: after rectification both see the landmarks at the same places.
-    let world =
-        World::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("config/worlds/lab.toml")).unwrap();
+    let world = World::load(&repo().join("config/worlds/lab.toml")).unwrap();
     let sim = StereoSimParams { noise_sigma: 0.0, ..StereoSimParams::default() };
     let calib = euroc_like_rig();
     let params = VisionParams::default();

@@ -1,35 +1,14 @@
-//! Helpers for the calibration tests (tests/calibrate_*.rs): a fresh directory per test, the
-//! `dsloc` binary run from the repository, and a calibration fragment merged into
+//! Helpers for the calibration tests (calibrate_*.rs): a calibration fragment merged into
 //! config/dsloc.toml and loaded.
-//! (`crate::support::calibration`).
 #![allow(dead_code)] // each test file uses its own part
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use dsloc::config::Config;
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-
-/// An empty directory `dsloc-{tag}-{pid}-{name}` in the system's temporary directory: `tag`
-/// names the test file, the process id keeps concurrent runs apart.
-pub fn temp_dir(tag: &str, name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("dsloc-{tag}-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
-/// `dsloc ARGS`, run from the repository's root, its output kept.
-pub fn dsloc(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_dsloc"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .unwrap()
-}
+use std::path::PathBuf;
 
 /// config/dsloc.toml, the configuration the fragments are written for.
 pub fn base_config_path() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("config/dsloc.toml")
+    super::repo().join("config/dsloc.toml")
 }
 
 /// config/dsloc.toml as a TOML table, to merge fragments into.

@@ -3,8 +3,7 @@
 //! (or, with [`LogOptions::robotlaser1_every`], some 361-beam ROBOTLASER1 scans from a laser
 //! mounted ahead of the robot), exact poses in the scans' pose fields and drifting, noisy
 //! odometry in the ODOM lines and the FLASER odometry fields; edits of such logs (timestamps
-//! printed `%g`, restamped scans); the `dsloc` binary.
-//! (`crate::support::carmen`).
+//! printed `%g`, restamped scans).
 #![allow(dead_code)] // each test file uses its own part
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
@@ -15,17 +14,6 @@ use std::f64::consts::PI;
 use std::fmt::Write as _;
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-
-/// `dsloc ARGS`, its output kept.
-pub fn dsloc(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_dsloc")).args(args).output().unwrap()
-}
-
-/// Output bytes as text.
-pub fn text(b: &[u8]) -> String {
-    String::from_utf8_lossy(b).into_owned()
-}
 
 /// A wall from one `[x, y]` (m) to another.
 pub type Wall = [[f64; 2]; 2];

@@ -2,7 +2,6 @@
 //! iceoryx2 prefix, an observer that keeps what the loop showed (with the ground truth at each
 //! moment), the `dsloc` binary as a child process with its output collected, a subscriber to
 //! `dsloc/status`, and a recording read back.
-//! (`crate::support::daemon`).
 #![allow(dead_code)] // each test file uses its own part
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
@@ -17,17 +16,17 @@ use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, ExitStatus, Stdio};
 use std::sync::atomic::AtomicBool;
-use std::sync::{Arc, Mutex, MutexGuard};
+use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 /// The simulated lab's configuration (`config/sim.toml`).
 pub fn sim_toml() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("config/sim.toml")
+    super::repo().join("config/sim.toml")
 }
 
-/// An iceoryx2 prefix of this test and process only.
+/// An iceoryx2 prefix of this test only.
 pub fn prefix(tag: &str) -> String {
-    format!("dsft_{tag}_{}_", std::process::id())
+    super::unique_prefix(&format!("dsft_{tag}"))
 }
 
 /// `config/sim.toml` on the prefix of `tag`, the base `time_scale` times real time, every
@@ -69,12 +68,7 @@ pub fn init_logs() {
     let _ = tracing_subscriber::fmt().with_env_filter(filter).with_test_writer().try_init();
 }
 
-/// One test at a time: the machine has two cores, and the timing assertions (watchdog,
-/// shutdown latency) hold better without five other daemons rendering beside them.
-pub fn one_at_a_time() -> MutexGuard<'static, ()> {
-    static LOCK: Mutex<()> = Mutex::new(());
-    LOCK.lock().unwrap_or_else(|e| e.into_inner())
-}
+pub use super::one_at_a_time;
 
 /// A step as the observer saw it.
 #[derive(Debug, Clone)]
@@ -272,7 +266,7 @@ fn collect(
 
 impl Dsloc {
     pub fn spawn(args: &[&str]) -> Dsloc {
-        let mut child = Command::new(env!("CARGO_BIN_EXE_dsloc"))
+        let mut child = super::dsloc_command()
             .args(args)
             .env("DSLOC_LOG", "info")
             .stdin(Stdio::null())

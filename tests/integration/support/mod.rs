@@ -1,5 +1,7 @@
-//! Shared by the integration tests: the lab world and its route, TOML edits, quantiles.
-#![allow(dead_code)] // each test file uses its own part
+//! Shared by the integration tests: the repository, the `dsloc` binary, a temporary folder, an
+//! iceoryx2 prefix of one test, the lab world and its route, TOML edits; and by some of them
+//! only, the modules below. Statistics: `dsloc::stats`.
+#![allow(dead_code)] // each test uses its own part
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 pub mod calibration;
@@ -7,10 +9,99 @@ pub mod carmen;
 pub mod daemon;
 pub mod fuzz;
 pub mod pyvenv;
+mod temp;
+
+pub use temp::{temp_dir, TestDir};
 
 use dsloc_hal::Pose2;
 use rand::Rng;
 use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+use std::sync::atomic::{AtomicU32, Ordering};
+use std::sync::{Mutex, MutexGuard, OnceLock};
+
+/// The repository's root (the root crate's folder), where cargo runs the tests.
+pub fn repo() -> &'static Path {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// The `dsloc` binary of this build, to be run from the repository's root.
+pub fn dsloc_command() -> Command {
+    let mut command = Command::new(env!("CARGO_BIN_EXE_dsloc"));
+    command.current_dir(repo());
+    command
+}
+
+/// `dsloc ARGS`, run from the repository's root, its output kept.
+pub fn dsloc(args: &[&str]) -> Output {
+    dsloc_command().args(args).output().unwrap()
+}
+
+/// Output bytes as text.
+pub fn text(b: &[u8]) -> String {
+    String::from_utf8_lossy(b).into_owned()
+}
+
+/// One daemon at a time in this process: held by every test that runs the daemon (its loop
+/// in-process or the binary), for as long as it runs. The machine has two cores, and the timing
+/// assertions (watchdog, shutdown latency) hold better without other daemons rendering beside
+/// them; in the one integration binary the daemon tests of all modules share the process.
+/// The tests run in the order of their names, so the `daemon_*` modules' tests mostly wait for
+/// each other rather than run beside other modules'.
+pub fn one_at_a_time() -> MutexGuard<'static, ()> {
+    static LOCK: Mutex<()> = Mutex::new(());
+    LOCK.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+/// An iceoryx2 prefix `{tag}_{pid}_{t}_{n}_` no other test uses: the process id and `t` (the
+/// nanoseconds of the clock when the process first asked) keep it apart from other runs, also
+/// from the shared memory of an earlier run killed with the same process id; `n` from the other
+/// tests of this process (the modules of the one binary).
+pub fn unique_prefix(tag: &str) -> String {
+    static START: OnceLock<u32> = OnceLock::new();
+    static NEXT: AtomicU32 = AtomicU32::new(0);
+    let t = START.get_or_init(|| {
+        std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).unwrap().subsec_nanos()
+    });
+    format!("{tag}_{}_{t}_{}_", std::process::id(), NEXT.fetch_add(1, Ordering::Relaxed))
+}
+
+/// An iceoryx2 prefix of [`unique_prefix`] whose shared memory is removed when it is dropped
+/// (after the test's processes and nodes: declare it first): `*.global_mgmt`, which iceoryx2
+/// keeps per prefix, and whatever a node that did not end cleanly left.
+#[derive(Debug)]
+pub struct Prefix(String);
+
+impl Prefix {
+    pub fn new(tag: &str) -> Prefix {
+        Prefix(unique_prefix(tag))
+    }
+
+    /// The files in `/dev/shm` of this prefix.
+    pub fn shared_memory(&self) -> Vec<String> {
+        let Ok(entries) = std::fs::read_dir("/dev/shm") else { return Vec::new() };
+        entries
+            .flatten()
+            .map(|e| e.file_name().to_string_lossy().into_owned())
+            .filter(|name| name.starts_with(&self.0))
+            .collect()
+    }
+}
+
+impl std::ops::Deref for Prefix {
+    type Target = str;
+    fn deref(&self) -> &str {
+        &self.0
+    }
+}
+
+impl Drop for Prefix {
+    fn drop(&mut self) {
+        for name in self.shared_memory() {
+            let _ = std::fs::remove_file(Path::new("/dev/shm").join(name));
+        }
+    }
+}
 
 /// The lab route (config/worlds/lab.toml): `'T'` translate mm, `'R'` rotate degrees.
 pub const ROUTE: [(char, f64); 20] = [
@@ -50,7 +141,7 @@ pub fn odometry(motion: &Pose2, rng: &mut impl Rng) -> Pose2 {
 }
 
 pub fn lab_path() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("config/worlds/lab.toml")
+    repo().join("config/worlds/lab.toml")
 }
 
 /// The lab world file's text, for variants.
@@ -72,9 +163,4 @@ pub fn substitute(text: &str, key: &str, f: impl Fn(f64) -> f64) -> String {
     }
     out.push_str(rest);
     out
-}
-
-/// The `q` quantile (nearest rank) of `v`; NaN when empty.
-pub fn quantile(v: &[f64], q: f64) -> f64 {
-    dsloc::stats::quantile(v, q)
 }

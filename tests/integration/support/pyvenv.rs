@@ -2,12 +2,12 @@
 //! venv or package is a failure that says how to fix it, never a skip.
 #![allow(clippy::unwrap_used)]
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::process::Command;
 
 /// target/pyvenv's python, once `import {modules}` works in it; `what` names the packages.
 pub fn python(modules: &str, what: &str) -> PathBuf {
-    let python = Path::new(env!("CARGO_MANIFEST_DIR")).join("target/pyvenv/bin/python");
+    let python = super::repo().join("target/pyvenv/bin/python");
     assert!(
         python.exists(),
         "{} is missing: run `make pyvenv` (a venv with {what})",

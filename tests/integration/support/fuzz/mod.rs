@@ -22,7 +22,7 @@
 //! ```
 //!
 //! Each case must be cheap (tens of µs): build valid fixtures once per test, not per case, and
-//! write files with [`overwrite`].
+//! write files with [`overwrite`] into a `temp_dir` (`support/temp.rs`: in memory).
 #![allow(dead_code, unused_imports)] // each test file uses its own part
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
@@ -67,12 +67,6 @@ pub fn config(name: &str, share: f64) -> Config {
         max_shrink_iters: 4096,
         ..Config::default()
     }
-}
-
-/// A folder for a test's case files: in memory (`/dev/shm`) where there is one, so that
-/// rewriting a file for each case costs no file-system journal; else the temporary folder.
-pub fn temp_dir() -> tempfile::TempDir {
-    tempfile::tempdir_in("/dev/shm").or_else(|_| tempfile::tempdir()).unwrap()
 }
 
 /// Replace the contents of `path` with `bytes`, writing in place: truncating a file to zero
