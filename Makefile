@@ -47,11 +47,12 @@ test: deps pyvenv
 # test profile is optimized and keeps overflow checks, which turn a silent wrap into a failure.
 FUZZ_CASES ?= 1000000
 fuzz: deps
-	DSLOC_FUZZ_CASES=$(FUZZ_CASES) $(CARGO) test --test parse_config --test parse_euroc --test parse_mcap \
-	  --test parse_carmen --test parse_tum --test parse_goal
+	DSLOC_FUZZ_CASES=$(FUZZ_CASES) $(CARGO) test --test integration -- parse_config:: parse_euroc:: \
+	  parse_mcap:: parse_carmen:: parse_tum:: parse_goal::
 	DSLOC_FUZZ_CASES=$(FUZZ_CASES) $(CARGO) test -p dsloc-hal --test parse_world --test serial_protocol
 
-# The Python examples' environment (examples/python; tests/daemon_ipc.rs, tests/record_foxglove.rs):
+# The Python examples' environment (examples/python; tests/integration/daemon_ipc.rs and
+# record_foxglove.rs):
 # target/pyvenv with the iceoryx2 package of the crate's version, and for the recording checker
 # (examples/python/check_mcap.py) the official mcap reader, mcap-protobuf-support (decodes
 # protobuf from the schema's FileDescriptorSet, as Foxglove does) with the protobuf runtime it
@@ -109,7 +110,7 @@ bench: deps pyvenv peers-venv
 	benches/euroc_compare.sh
 	$(CARGO) bench --bench daemon_soak
 	$(CARGO) bench --bench pose_latency
-	$(CARGO) test --release --test record_roundtrip -- --ignored --nocapture write_cost_per_step
+	$(CARGO) test --release --test integration -- --ignored --nocapture record_roundtrip::write_cost_per_step
 	benches/compare_icp.sh
 	for e in overlap features fusion maps; do ./target/release/dsloc experiment $$e --out $(OUT)/experiments || exit 1; done
 	./target/release/dsloc experiment maps --levels 0.03 --out $(OUT)/experiments-few

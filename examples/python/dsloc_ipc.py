@@ -4,7 +4,7 @@ Every class has the field order and types of its Rust ``#[repr(C)]`` struct, so 
 lays it out the same way (natural alignment, as ``repr(C)``), and a ``type_name()`` classmethod
 returning the Rust ``#[type_name(...)]`` string: iceoryx2 compares the type name, the size and
 the alignment when a port opens a service, and refuses a mismatch. docs/ipc.md has the field
-tables; tests/ipc_layout.rs checks these classes against the Rust types (sizes, offsets, names).
+tables; tests/integration/ipc_layout.rs checks these classes against the Rust types (sizes, offsets, names).
 
 Units at this boundary follow ROS REP-103: metres and radians, x forward, y left, yaw
 counter-clockwise, in the ``map`` frame (the start pose is the origin).
@@ -293,7 +293,7 @@ def open_service(node, payload_type):
 
 
 def layout():
-    """Every type's name, size, alignment and field offsets (tests/ipc_layout.rs compares them
+    """Every type's name, size, alignment and field offsets (tests/integration/ipc_layout.rs compares them
     with the Rust types)."""
 
     def fields(t, base=""):
