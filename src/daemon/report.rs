@@ -15,7 +15,7 @@ fn ms(d: Duration) -> f64 {
 }
 
 fn sensor_report(
-    estimate: Result<(Pose2, u32), String>,
+    estimate: Result<(Pose2, u32), &dyn std::fmt::Display>,
     uncertainty: f64,
     gated: Option<&Gated>,
     time: Duration,
@@ -30,17 +30,18 @@ fn sensor_report(
 }
 
 fn laser_report(e: &LaserEvidence, gated: Option<&Gated>, time: Duration) -> SensorReport {
-    let estimate = e
-        .estimate
-        .as_ref()
-        .map(|est| (est.motion, est.kept_pairs as u32))
-        .map_err(|f| f.to_string());
+    let estimate = match &e.estimate {
+        Ok(est) => Ok((est.motion, est.kept_pairs as u32)),
+        Err(why) => Err(why as &dyn std::fmt::Display),
+    };
     sensor_report(estimate, e.uncertainty, gated, time)
 }
 
 fn vision_report(e: &VisionEvidence, gated: Option<&Gated>, time: Duration) -> SensorReport {
-    let estimate =
-        e.estimate.as_ref().map(|est| (est.motion, est.inliers as u32)).map_err(|f| f.to_string());
+    let estimate = match &e.estimate {
+        Ok(est) => Ok((est.motion, est.inliers as u32)),
+        Err(why) => Err(why as &dyn std::fmt::Display),
+    };
     sensor_report(estimate, e.uncertainty, gated, time)
 }
 

@@ -29,15 +29,16 @@ pub struct SensorReport {
 }
 
 impl SensorReport {
-    /// A sensor's result: its estimate, or why it has none.
+    /// A sensor's result: its estimate and its support (matched points or inliers), or why
+    /// it has none.
     pub fn new(
-        estimate: Result<(Pose2, u32), String>,
+        estimate: Result<(Pose2, u32), &dyn std::fmt::Display>,
         uncertainty: f64,
         time_ms: f64,
     ) -> SensorReport {
         let (valid, support, motion, failure) = match estimate {
             Ok((m, support)) => (1, support, m, [0; 64]),
-            Err(why) => (0, 0, Pose2::default(), text::fixed(&why)),
+            Err(why) => (0, 0, Pose2::default(), text::fixed(&why.to_string())),
         };
         SensorReport {
             valid,
@@ -111,7 +112,7 @@ impl StepReport {
             Some(Move::Translate { mm }) => (1, mm * 1e-3),
             Some(Move::Rotate { rad }) => (2, *rad),
         };
-        let empty = SensorReport::new(Err(String::new()), 1.0, 0.0);
+        let empty = SensorReport::new(Err(&""), 1.0, 0.0);
         StepReport {
             version: IPC_VERSION,
             flags: StepReport::NOT_LOCALIZED,

@@ -31,7 +31,7 @@ impl Events<'_> {
         let topic = channel.topic.clone();
         let kind = match &channel.kind {
             Ok(kind) => *kind,
-            Err(reason) => return Err(self.corrupt(&topic, reason.clone())),
+            Err(reason) => return Err(self.corrupt(&topic, reason.to_string())),
         };
         if matches!(kind, Kind::Foreign) || matches!(kind, Kind::Fixed(f) if f.view_only()) {
             return Ok(None);

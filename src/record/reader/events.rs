@@ -24,7 +24,7 @@ pub(super) enum Kind {
 pub(super) struct ChannelInfo {
     pub(super) topic: String,
     /// What it carries, or why it cannot be read (reported at its first message).
-    pub(super) kind: Result<Kind, String>,
+    pub(super) kind: Result<Kind, ChannelError>,
     /// The sequence number of its last message read (0 before the first).
     pub(super) last_sequence: u32,
 }
@@ -149,27 +149,44 @@ impl Events<'_> {
     }
 }
 
-/// What a channel carries; an error (reported at its first message) for a recorder topic
-/// with the wrong schema or encoding, or an unknown dsloc schema.
-fn classify(topic: &str, schema: &str, message_encoding: &str) -> Result<Kind, String> {
+/// Why a channel of the recording cannot be read (reported at its first message).
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub(super) enum ChannelError {
+    /// A recorder topic with another schema or encoding than the recorder writes.
+    #[error("schema {schema:?} ({encoding}); expected {want:?} ({want_encoding})")]
+    WrongSchema { schema: String, encoding: String, want: &'static str, want_encoding: &'static str },
+    /// The JSON schema in another encoding.
+    #[error("{} in {encoding:?}, expected json", JSON_SCHEMA_NAME)]
+    JsonEncoding { encoding: String },
+    /// A dsloc schema this reader does not know (a newer recorder's).
+    #[error("unknown dsloc schema {schema:?}")]
+    UnknownSchema { schema: String },
+}
+
+/// What a channel carries; an error for a recorder topic with the wrong schema or encoding,
+/// or an unknown dsloc schema.
+fn classify(topic: &str, schema: &str, message_encoding: &str) -> Result<Kind, ChannelError> {
     if let Some(fixed) = Fixed::ALL.into_iter().find(|f| f.topic() == topic) {
         let (want, kind) = (fixed.schema(), Kind::Fixed(fixed));
         let want_encoding = if want.starts_with("foxglove.") { "protobuf" } else { "json" };
         if schema != want || message_encoding != want_encoding {
-            return Err(format!(
-                "schema {schema:?} ({message_encoding}); expected {want:?} ({want_encoding})"
-            ));
+            return Err(ChannelError::WrongSchema {
+                schema: schema.to_string(),
+                encoding: message_encoding.to_string(),
+                want,
+                want_encoding,
+            });
         }
         return Ok(kind);
     }
     if schema == JSON_SCHEMA_NAME {
         if message_encoding != "json" {
-            return Err(format!("{JSON_SCHEMA_NAME} in {message_encoding:?}, expected json"));
+            return Err(ChannelError::JsonEncoding { encoding: message_encoding.to_string() });
         }
         return Ok(Kind::Json);
     }
     if schema.starts_with("dsloc.") {
-        return Err(format!("unknown dsloc schema {schema:?}"));
+        return Err(ChannelError::UnknownSchema { schema: schema.to_string() });
     }
     Ok(Kind::Foreign)
 }
