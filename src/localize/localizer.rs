@@ -4,16 +4,14 @@ use super::covariance::propagate;
 use super::frames::{FrameError, Frames};
 use super::judge::{judge, StepEvidence};
 use super::options::{LocalizeOptions, Reference};
+use super::paths::{self, PathOut};
 use crate::config::Config;
 use crate::fusion::{FusedEstimate, FusionError, FusionParams, Gated};
 use crate::laser::tricp::ModelTree;
-use crate::laser::{laser_step_on_share, LaserEvidence, LaserFailure, LaserParams, Profile};
+use crate::laser::{LaserEvidence, LaserFailure, LaserParams, Profile};
 use crate::map::{FeatureMap, LaserMap, MapParams};
 use crate::safety::{trusted, Refusal, SafetyParams};
-use crate::vision::{
-    vision_step, CalibrationError, Rectifier, StereoView, VisionEvidence, VisionFailure,
-    VisionParams,
-};
+use crate::vision::{CalibrationError, Rectifier, StereoView, VisionEvidence, VisionParams};
 use dsloc_hal::{
     LaserCameraCalibration, LaserFrame, Odometry, Pose2, StereoCalibration, StereoFrame,
 };
@@ -118,8 +116,6 @@ impl std::fmt::Debug for Localizer {
     }
 }
 
-/// What a sensor's path gave: its new model (profile or view), its evidence, its time.
-type PathOut<M, E> = (Option<M>, E, Duration);
 
 impl Localizer {
     /// The robot's localizer of `config`, at the origin of the map frame (the start pose).
@@ -172,8 +168,8 @@ impl Localizer {
                 let vision = self.vision_path(&frames.stereo, guess);
                 (laser.join(), vision)
             }),
-            (true, false) => (Ok(self.laser_path(&frames.laser, guess)), self.vision_off()),
-            (false, _) => (Ok(self.laser_off()), self.vision_path(&frames.stereo, guess)),
+            (true, false) => (Ok(self.laser_path(&frames.laser, guess)), paths::vision_off()),
+            (false, _) => (Ok(paths::laser_off()), self.vision_path(&frames.stereo, guess)),
         };
         let Ok((profile, laser, laser_time)) = laser_out else {
             // The laser thread panicked: nothing from it, the step fails safe.
@@ -244,29 +240,8 @@ impl Localizer {
         frame: &Result<LaserFrame, FrameError>,
         guess: Pose2,
     ) -> PathOut<Profile, LaserEvidence> {
-        let t0 = Instant::now();
-        let params = &self.params;
-        let frame = match frame {
-            Ok(f) => f,
-            Err(why) => {
-                let evidence = LaserEvidence {
-                    estimate: Err(LaserFailure::NoFrame(why.to_string())),
-                    uncertainty: params.laser.uncertainty.no_evidence,
-                };
-                return (None, evidence, t0.elapsed());
-            }
-        };
         let model = self.model.as_ref().map(|(_, tree)| tree);
-        let share = params.options.profile_share;
-        let (profile, evidence) = laser_step_on_share(
-            model,
-            frame,
-            &params.laser_calibration,
-            guess,
-            &params.laser,
-            share,
-        );
-        (profile, evidence, t0.elapsed())
+        paths::laser_path(model, frame, guess, &self.params)
     }
 
     fn vision_path(
@@ -274,34 +249,7 @@ impl Localizer {
         frame: &Result<StereoFrame, FrameError>,
         guess: Pose2,
     ) -> PathOut<StereoView, VisionEvidence> {
-        let t0 = Instant::now();
-        let params = &self.params.vision;
-        let frame = match frame {
-            Ok(f) => f,
-            Err(why) => {
-                let evidence = VisionEvidence {
-                    estimate: Err(VisionFailure::NoFrame(why.to_string())),
-                    uncertainty: params.uncertainty.no_evidence,
-                    motion_time: Duration::ZERO,
-                };
-                return (None, evidence, t0.elapsed());
-            }
-        };
-        let (view, evidence) =
-            vision_step(self.view.as_ref(), frame, &self.rectifier, guess, params);
-        (view, evidence, t0.elapsed())
-    }
-
-    /// A sensor left out gives no evidence (U = 1, whatever `no_evidence` says).
-    fn laser_off(&self) -> PathOut<Profile, LaserEvidence> {
-        let estimate = Err(LaserFailure::NoFrame(FrameError::NotUsed.to_string()));
-        (None, LaserEvidence { estimate, uncertainty: 1.0 }, Duration::ZERO)
-    }
-
-    fn vision_off(&self) -> PathOut<StereoView, VisionEvidence> {
-        let estimate = Err(VisionFailure::NoFrame(FrameError::NotUsed.to_string()));
-        let evidence = VisionEvidence { estimate, uncertainty: 1.0, motion_time: Duration::ZERO };
-        (None, evidence, Duration::ZERO)
+        paths::vision_path(self.view.as_ref(), frame, guess, &self.rectifier, &self.params.vision)
     }
 
     /// Move on by `motion`: the new views become the models (a sensor without one rejoins a

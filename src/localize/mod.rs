@@ -15,6 +15,7 @@ mod frames;
 mod judge;
 mod localizer;
 mod options;
+mod paths;
 
 pub use frames::{FrameError, Frames};
 pub use judge::{gated_evidence, judge, step_evidence, StepEvidence};

@@ -110,6 +110,39 @@ fn a_camera_timeout_is_retried_then_the_step_goes_on_with_the_other_sensor() {
     watch.assert_motion_only_in_move();
 }
 
+/// A camera that refuses permission is not retried (retrying cannot help, unlike a timeout):
+/// one attempt, the step goes on with the other sensor, and the status says which device
+/// failed and that someone must act.
+#[test]
+fn a_camera_without_permission_is_not_retried_and_the_status_names_it() {
+    let _one = one_at_a_time();
+    init_logs();
+    let config = sim_config("camera-denied", 0.1);
+    assert!(config.daemon.capture_retries >= 1, "the test needs capture retries");
+    let devices = devices::open(&config).unwrap();
+    let laser = devices.sim.as_ref().unwrap().laser_faults.clone();
+    let mut watch = Watch::new(devices.sim.as_ref().unwrap().truth.clone()).on_step(|s| {
+        if s.report.step == 0 {
+            laser.fail_next(1, CameraFault::PermissionDenied);
+        }
+    });
+    let outcome = run_on(&config, devices, &options(3, None), &mut watch)
+        .unwrap_or_else(|e| panic!("{e}\n{}", watch.trace()));
+    assert_eq!(outcome.steps, 3, "{}", watch.trace());
+    // One attempt: the fault was met once and no retry followed (a retry would have found
+    // the camera working and given step 1 a laser estimate).
+    assert_eq!((laser.injected(), laser.pending()), (1, 0));
+    let s1 = watch.step(1);
+    assert_eq!((s1.report.laser.valid, s1.report.laser.uncertainty), (0, 1.0));
+    let why = s1.laser_failure.as_deref().unwrap();
+    assert!(why.contains("sim:laser") && why.contains("permission denied"), "{why}");
+    assert!(s1.accepted, "SIFT alone localizes step 1:\n{}", watch.summary());
+    let note = watch.statuses.iter().find(|s| s.detail.contains("permission denied"));
+    let note = note.unwrap_or_else(|| panic!("no status names the camera:\n{}", watch.trace()));
+    assert!(note.detail.contains("sim:laser") && note.detail.contains("check the device"));
+    assert!(outcome.faults >= 1, "{}", outcome.faults);
+}
+
 /// When the wheel controller is unplugged during a move, the daemon reports the fault, tries
 /// to reconnect with a growing backoff, commands nothing meanwhile (the controller's watchdog
 /// stops the orphaned move and the base then stands), and after the replug reconnects,

@@ -16,6 +16,9 @@ pub enum CameraFault {
     /// stamp of that moment): a frame stuck in the driver, late rather than lost. A consumer
     /// that takes it for a later request sees the world from where the robot was.
     Hang(Duration),
+    /// The capture fails at once with [`CameraError::PermissionDenied`], as when the device
+    /// node's group changed under a running daemon: retrying cannot help.
+    PermissionDenied,
 }
 
 #[derive(Debug, Default)]
@@ -76,6 +79,9 @@ impl SimCameraFaults {
             Some(CameraFault::Hang(d)) => {
                 std::thread::sleep(d);
                 Ok(())
+            }
+            Some(CameraFault::PermissionDenied) => {
+                Err(CameraError::PermissionDenied { device: device.into() })
             }
             Some(CameraFault::Timeout { after }) => {
                 std::thread::sleep(after);
