@@ -9,12 +9,11 @@
 mod calibration_support;
 
 use calibration_support::{base_config_path, base_config_table, load_config_table, merge_fragment};
-use dsloc::calibrate::folder::FolderError;
 use dsloc::calibrate::{
     calibrate_camera_dir, calibration_exposure, camera_fragment, default_board_poses,
     default_laser_board_poses, render_board_views, render_laser_board_views, write_laser_views,
-    write_pairs, CalibratedCamera, CameraCalibError, CameraCalibParams, Dictionary, Pattern,
-    Target,
+    write_pairs, CalibratedCamera, CameraCalibError, CameraCalibParams, Dictionary, FolderError,
+    Pattern, Target,
 };
 use dsloc::config::Config;
 use dsloc_hal::sim::board::BoardSpec;

@@ -9,7 +9,7 @@ mod calibration_support;
 
 use dsloc::calibrate::{
     calibrate_stereo_dir, default_board_poses, detect, render_board_views, write_pairs, BoardPose,
-    Dictionary, Pattern, StereoCalibError, StereoCalibParams, Target,
+    DetectionError, Dictionary, Pattern, StereoCalibError, StereoCalibParams, Target,
 };
 use dsloc_hal::sim::aruco::{marker_cell_dark, DICT_4X4_50, MARKER_CELLS};
 use dsloc_hal::sim::board::BoardSpec;
@@ -187,6 +187,9 @@ fn bad_charuco_boards_are_refused_naming_the_key() {
     assert!(matches!(e, Err(StereoCalibError::TooFewViews { usable: 2, .. })), "{e:?}");
     // Without --charuco the board passes for a chessboard with pulled corners: refused.
     let e = calibrate_stereo_dir(&dir, &StereoCalibParams::new(COLS, ROWS, SQUARE_MM));
-    let Err(StereoCalibError::InvalidParams { key, .. }) = &e else { panic!("{e:?}") };
-    assert_eq!(key, "--charuco");
+    let Err(e @ StereoCalibError::Detection(DetectionError::MarkersOnChessboard { .. })) = &e
+    else {
+        panic!("{e:?}")
+    };
+    assert!(e.to_string().starts_with("--charuco: "), "{e}");
 }

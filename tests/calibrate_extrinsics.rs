@@ -9,13 +9,12 @@
 mod calibration_support;
 
 use calibration_support::{base_config_table, dsloc, load_config_table, merge_fragment};
-use dsloc::calibrate::simulate::BoardPose;
 use dsloc::calibrate::{
     calibrate_extrinsics_dir, calibration_exposure, extrinsics_fragment, render_board_views,
     render_laser_board_views, write_laser_views, write_pairs, ExtrinsicsCamera, ExtrinsicsError,
     ExtrinsicsParams, ExtrinsicsReport,
 };
-use dsloc::calibrate::{Dictionary, Pattern};
+use dsloc::calibrate::{BoardPose, DetectionError, Dictionary, Pattern};
 use dsloc_hal::sim::board::BoardSpec;
 use dsloc_hal::sim::laser::LaserSimParams;
 use dsloc_hal::sim::stereo::StereoSimParams;
@@ -256,6 +255,8 @@ fn the_left_cameras_mount_is_recovered_from_a_charuco_board() {
     // Taken for a chessboard it is found, its corners pulled by the markers (0.88 px RMS, the
     // mount 7 mm and 0.45° off, within the 1 px limit): refused instead, naming the option.
     let e = calibrate_extrinsics_dir(&dir, camera, &params(camera)).unwrap_err();
-    let ExtrinsicsError::InvalidParams { key, reason } = &e else { panic!("{e}") };
-    assert!(key == "--charuco" && reason.contains("ChArUco"), "{e}");
+    let ExtrinsicsError::Detection(DetectionError::MarkersOnChessboard { .. }) = &e else {
+        panic!("{e}")
+    };
+    assert!(e.to_string().starts_with("--charuco: ") && e.to_string().contains("ChArUco"), "{e}");
 }

@@ -8,12 +8,10 @@
 mod calibration_support;
 
 use calibration_support::{base_config_table, dsloc, load_config_table, merge_fragment};
-use dsloc::calibrate::folder::FolderError;
-use dsloc::calibrate::simulate::BoardPose;
 use dsloc::calibrate::{
     calibrate_laser_dir, calibration_exposure, default_laser_board_poses, laser_fragment,
-    render_laser_board_views, write_laser_views, LaserCalibError, LaserCalibParams,
-    LaserCalibReport,
+    render_laser_board_views, write_laser_views, BoardPose, FolderError, LaserCalibError,
+    LaserCalibParams, LaserCalibReport,
 };
 use dsloc::config::Config;
 use dsloc_hal::sim::board::BoardSpec;

@@ -8,11 +8,9 @@
 mod calibration_support;
 
 use calibration_support::{base_config_table, dsloc, load_config_table, merge_fragment};
-use dsloc::calibrate::corners::find_corners;
-use dsloc::calibrate::folder::FolderError;
 use dsloc::calibrate::{
-    calibrate_stereo_dir, default_board_poses, fragment, render_board_views, write_pairs,
-    StereoCalibError, StereoCalibParams, StereoCalibReport,
+    calibrate_stereo_dir, default_board_poses, find_corners, render_board_views, stereo_fragment,
+    write_pairs, FolderError, StereoCalibError, StereoCalibParams, StereoCalibReport,
 };
 use dsloc_hal::sim::board::BoardSpec;
 use dsloc_hal::sim::stereo::StereoSimParams;
@@ -200,7 +198,7 @@ fn detected_corners_lie_on_the_projected_true_corners() {
 fn the_fragment_loads_as_the_configurations_stereo_calibration() {
     let dir = write_views("fragment", views());
     let report = calibrate(&dir).unwrap();
-    let text = fragment(&report, &dir.display().to_string()).unwrap();
+    let text = stereo_fragment(&report, &dir.display().to_string()).unwrap();
     let mut config = base_config_table();
     // Real cameras: the simulator would insist on a rectified pair.
     config["devices"]["backend"] = toml::Value::String("linux".into());

@@ -1,12 +1,11 @@
-//! `dsloc calibrate stereo` (the stereo pair from chessboard images), `dsloc calibrate laser`
-//! (the laser plane from images of the laser line on a chessboard) and
-//! `dsloc calibrate sim-views` (such images from the simulator) and `dsloc calibrate extrinsics`
-//! (a camera's mount from a board at a measured pose); the logic is in
-//! `crate::calibrate`.
+//! `dsloc calibrate stereo` (the stereo pair from chessboard images) and `dsloc calibrate
+//! sim-views` (such images from the simulator) here; `laser`, `camera`, `extrinsics` and
+//! `extrinsics-sequence` in the modules below. The logic is in `crate::calibrate`, a folder
+//! per procedure.
 
 use super::wrote::count;
 use crate::calibrate::{
-    calibrate_stereo_dir, default_board_poses, fragment, render_board_views, write_pairs,
+    calibrate_stereo_dir, default_board_poses, render_board_views, stereo_fragment, write_pairs,
     Dictionary, Pattern, StereoCalibParams, StereoCalibReport,
 };
 use crate::config::Config;
@@ -174,7 +173,7 @@ fn stereo(args: &StereoArgs) -> anyhow::Result<()> {
     }
     let report = calibrate_stereo_dir(&args.images, &params)?;
     print_report(&report);
-    let text = fragment(&report, &args.images.display().to_string())?;
+    let text = stereo_fragment(&report, &args.images.display().to_string())?;
     write_fragment(args.out.as_deref(), &text)
 }
 
