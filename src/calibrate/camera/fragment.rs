@@ -58,7 +58,7 @@ pub fn camera_fragment(
                    pair with\n# `dsloc calibrate stereo` rather than one camera at a time.\n";
     }
     header += "\n";
-    // Through a table, so its keys in name order, as this fragment has always had them.
+    // As a `toml::Value` the keys come in name order, as this fragment has always had them.
     let intrinsics = toml::Value::try_from(report.intrinsics)?;
     toml_fragment(&header, &camera.table(), &intrinsics)
 }

@@ -102,12 +102,14 @@ pub fn read_images(
     load_images(dir, layout)?.collect()
 }
 
+/// One image of a folder, `(name, path, image)`, or why it could not be read.
+type Loaded = Result<(String, PathBuf, GrayImage), FolderError>;
+
 /// The images of `dir` in name order, each loaded when it is taken.
 fn load_images<'a>(
     dir: &'a Path,
     layout: &'static str,
-) -> Result<impl Iterator<Item = Result<(String, PathBuf, GrayImage), FolderError>> + 'a, FolderError>
-{
+) -> Result<impl Iterator<Item = Loaded> + 'a, FolderError> {
     let names = list_images(dir, layout)?;
     Ok(names.into_iter().map(move |name| {
         let path = dir.join(&name);
