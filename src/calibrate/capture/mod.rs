@@ -8,11 +8,17 @@ mod sim;
 
 pub use sim::{board_for_view, board_view_cameras};
 
+use super::laser::LASER_LAYOUT;
+use super::stereo::STEREO_LAYOUT;
 use dsloc_hal::{CameraError, GrayImage, LaserLineCamera, StereoCamera};
 use std::path::{Path, PathBuf};
 
-/// The four folders of a capture directory, in the order they are written.
-pub const CAPTURE_FOLDERS: [&str; 4] = ["left", "right", "off", "on"];
+/// The four folders of a capture directory, in the order they are written: the stereo pair's
+/// and the laser camera's.
+pub const CAPTURE_FOLDERS: [&str; 4] = {
+    let ([left, right], [off, on]) = (STEREO_LAYOUT.folders, LASER_LAYOUT.folders);
+    [left, right, off, on]
+};
 
 /// Why a capture failed, naming the device, file or directory.
 #[derive(Debug, thiserror::Error)]
