@@ -5,17 +5,16 @@
 
 mod error;
 mod fragment;
-mod solve;
 
 pub use error::CameraCalibError;
 pub use fragment::{camera_fragment, CalibratedCamera};
 
 use super::core::folder::first_image;
 use super::core::outliers::{kept, solve_without_outliers, OutlierRule};
+use super::core::solve::{fit_camera, intrinsics, CameraFit};
 use super::core::{detect, read_folder, RejectedView, Target};
 use dsloc_hal::{GrayImage, Intrinsics};
 use opencv::core::{Point2f, Point3f, Size, Vector};
-use solve::{solve_camera, CameraSolution};
 use std::path::{Path, PathBuf};
 
 /// The folder's layout, for messages.
@@ -156,7 +155,7 @@ pub fn calibrate_camera(
         })
         .collect();
     Ok(CameraCalibReport {
-        intrinsics: solution.intrinsics,
+        intrinsics: intrinsics(&solution.k, &solution.d, size)?,
         views,
         rejected,
         rms_px: solution.rms_px,
@@ -166,15 +165,11 @@ pub fn calibrate_camera(
 
 type Found = (String, Vector<Point3f>, Vector<Point2f>);
 
-fn solve_kept(
-    found: &[Found],
-    keep: &[bool],
-    size: Size,
-) -> Result<CameraSolution, CameraCalibError> {
+fn solve_kept(found: &[Found], keep: &[bool], size: Size) -> Result<CameraFit, CameraCalibError> {
     let (mut object, mut image) = (Vector::new(), Vector::new());
     for (_, o, i) in kept(found, keep) {
         object.push(o.clone());
         image.push(i.clone());
     }
-    Ok(solve_camera(&object, &image, size)?)
+    Ok(fit_camera(&object, &image, size)?)
 }

@@ -1,11 +1,61 @@
-//! What the procedures' OpenCV calls share: the solvers' stopping rule, reading OpenCV's
-//! matrices into intrinsics, and a board's pose in a calibrated camera (PnP).
+//! What the procedures' OpenCV calls share: one camera calibrated on its views, the solvers'
+//! stopping rule, reading OpenCV's matrices into intrinsics, and a board's pose in a
+//! calibrated camera (PnP).
 
 use super::error::{cv, DetectionError};
 use dsloc_hal::Intrinsics;
 use nalgebra::Vector3;
 use opencv::core::{Mat, Point2f, Point3f, Size, TermCriteria, TermCriteria_Type, Vector};
 use opencv::prelude::*;
+
+/// One camera calibrated on its own views, as OpenCV gives it.
+#[derive(Debug)]
+pub(crate) struct CameraFit {
+    /// The camera matrix.
+    pub(crate) k: Mat,
+    /// The distortion coefficients.
+    pub(crate) d: Mat,
+    /// RMS reprojection error over all views, px.
+    pub(crate) rms_px: f64,
+    /// Each view's RMS reprojection error, px.
+    pub(crate) per_view_px: Vec<f64>,
+    /// Standard deviations of fx, fy, cx, cy as OpenCV estimates them, px.
+    pub(crate) sigma_px: [f64; 4],
+}
+
+/// Calibrate one camera on its own views, k3 held at 0 (it is poorly observed from a few
+/// board views and trades off against k1, k2).
+pub(crate) fn fit_camera(
+    object: &Vector<Vector<Point3f>>,
+    image: &Vector<Vector<Point2f>>,
+    size: Size,
+) -> Result<CameraFit, DetectionError> {
+    let (mut k, mut d) = (Mat::default(), Mat::default());
+    let (mut rvecs, mut tvecs) = (Vector::<Mat>::new(), Vector::<Mat>::new());
+    let (mut std_in, mut std_ex, mut per_view) = (Mat::default(), Mat::default(), Mat::default());
+    let rms_px = opencv::calib3d::calibrate_camera_extended(
+        object,
+        image,
+        size,
+        &mut k,
+        &mut d,
+        &mut rvecs,
+        &mut tvecs,
+        &mut std_in,
+        &mut std_ex,
+        &mut per_view,
+        opencv::calib3d::CALIB_FIX_K3,
+        criteria()?,
+    )
+    .map_err(cv("calibrateCamera"))?;
+    let per_view_px =
+        (0..per_view.rows()).map(|v| at(&per_view, v, 0)).collect::<Result<Vec<_>, _>>()?;
+    let mut sigma_px = [0.0; 4];
+    for (i, s) in sigma_px.iter_mut().enumerate() {
+        *s = at(&std_in, i as i32, 0)?;
+    }
+    Ok(CameraFit { k, d, rms_px, per_view_px, sigma_px })
+}
 
 /// When OpenCV's calibration solvers stop: 100 iterations or a step below 1e-9.
 pub(crate) fn criteria() -> Result<TermCriteria, DetectionError> {

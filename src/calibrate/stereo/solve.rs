@@ -2,7 +2,7 @@
 //! extrinsics with those intrinsics fixed, and the rectification check.
 
 use crate::calibrate::core::error::{cv, DetectionError};
-use crate::calibrate::core::solve::{at, criteria, intrinsics};
+use crate::calibrate::core::solve::{at, criteria, fit_camera, intrinsics};
 use dsloc_hal::Intrinsics;
 use nalgebra::{Matrix3, Rotation3};
 use opencv::core::{Mat, Point2f, Point3f, Size, Vector};
@@ -34,35 +34,13 @@ pub(crate) struct Solution {
     pub(crate) rectified_row_rms_px: f64,
 }
 
-/// One camera's calibration: camera matrix, distortion and RMS error.
-fn calibrate_one(
-    object: &Vector<Vector<Point3f>>,
-    image: &Vector<Vector<Point2f>>,
-    size: Size,
-) -> Result<(Mat, Mat, f64), DetectionError> {
-    let (mut k, mut d) = (Mat::default(), Mat::default());
-    let (mut rvecs, mut tvecs) = (Vector::<Mat>::new(), Vector::<Mat>::new());
-    // k3 is poorly observed from a few board views and trades off against k1, k2.
-    let rms = opencv::calib3d::calibrate_camera(
-        object,
-        image,
-        size,
-        &mut k,
-        &mut d,
-        &mut rvecs,
-        &mut tvecs,
-        opencv::calib3d::CALIB_FIX_K3,
-        criteria()?,
-    )
-    .map_err(cv("calibrateCamera"))?;
-    Ok((k, d, rms))
-}
-
 /// Calibrate both cameras, then the pair with their intrinsics fixed, then check the
 /// rectification on the same corners.
 pub(crate) fn solve(views: &Views, size: Size) -> Result<Solution, DetectionError> {
-    let (mut k1, mut d1, rms_left_px) = calibrate_one(&views.object, &views.left, size)?;
-    let (mut k2, mut d2, rms_right_px) = calibrate_one(&views.object, &views.right, size)?;
+    let left = fit_camera(&views.object, &views.left, size)?;
+    let right = fit_camera(&views.object, &views.right, size)?;
+    let (rms_left_px, rms_right_px) = (left.rms_px, right.rms_px);
+    let (mut k1, mut d1, mut k2, mut d2) = (left.k, left.d, right.k, right.d);
     let (mut r, mut t, mut e, mut f, mut per_view) =
         (Mat::default(), Mat::default(), Mat::default(), Mat::default(), Mat::default());
     let rms_stereo_px = opencv::calib3d::stereo_calibrate_extended(
