@@ -116,7 +116,6 @@ impl std::fmt::Debug for Localizer {
     }
 }
 
-
 impl Localizer {
     /// The robot's localizer of `config`, at the origin of the map frame (the start pose).
     pub fn new(config: &Config) -> Result<Localizer, CalibrationError> {

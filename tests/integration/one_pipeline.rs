@@ -48,7 +48,7 @@ fn only_the_localizer_composes_a_step() {
     assert!(files.len() > 50, "found only {} files under src/", files.len());
     let mut offenders = Vec::new();
     for file in &files {
-        let rel = file.strip_prefix(&root).unwrap().to_string_lossy().replace('\\', "/");
+        let rel = file.strip_prefix(root).unwrap().to_string_lossy().replace('\\', "/");
         let is_test = rel.ends_with("/tests.rs") || rel.contains("/tests/");
         if OWNERS.iter().any(|o| rel.starts_with(o)) || is_test {
             continue;

@@ -154,7 +154,12 @@ impl Events<'_> {
 pub(super) enum ChannelError {
     /// A recorder topic with another schema or encoding than the recorder writes.
     #[error("schema {schema:?} ({encoding}); expected {want:?} ({want_encoding})")]
-    WrongSchema { schema: String, encoding: String, want: &'static str, want_encoding: &'static str },
+    WrongSchema {
+        schema: String,
+        encoding: String,
+        want: &'static str,
+        want_encoding: &'static str,
+    },
     /// The JSON schema in another encoding.
     #[error("{} in {encoding:?}, expected json", JSON_SCHEMA_NAME)]
     JsonEncoding { encoding: String },
