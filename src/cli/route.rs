@@ -9,7 +9,9 @@ use crate::experiment::methods::Method;
 use crate::experiment::route::{parse_route, LAB_ROUTE};
 use crate::experiment::route_maps::RouteMaps;
 use crate::fusion::axis_difference;
-use crate::localize::{FrameError, Frames, LocalizeOptions, Localized, Localizer, LocalizerParams};
+use crate::localize::{
+    FrameError, Frames, LocalizeOptions, Localized, Localizer, LocalizerParams, Reference,
+};
 use anyhow::{bail, Context};
 use dsloc_hal::{LaserLineCamera, Move, Pose2, StereoCamera, WheelController};
 use std::path::PathBuf;
@@ -31,8 +33,9 @@ pub(super) struct RouteArgs {
     maps: PathBuf,
 }
 
-/// The localizers of the route: the robot's (fusion), and each sensor alone, as the daemon
-/// runs them (each against its last accepted step).
+/// The localizers of the route: the robot's (fusion), and each sensor alone. The route is
+/// fixed, so each matches frame to frame: a refused move goes on by dead reckoning and
+/// re-anchors on its own views, where the daemon would stand and re-localize.
 const METHODS: [Method; 3] = [Method::Fusion, Method::Tricp, Method::Sift];
 
 pub(super) fn run(args: &RouteArgs) -> anyhow::Result<()> {
@@ -50,7 +53,11 @@ pub(super) fn run(args: &RouteArgs) -> anyhow::Result<()> {
     let mut localizers = METHODS
         .iter()
         .map(|m| {
-            let options = LocalizeOptions { sensors: m.sensors(), ..LocalizeOptions::default() };
+            let options = LocalizeOptions {
+                sensors: m.sensors(),
+                reference: Reference::PreviousFrame,
+                ..LocalizeOptions::default()
+            };
             Localizer::with_params(LocalizerParams {
                 options,
                 ..LocalizerParams::from_config(&config)

@@ -8,7 +8,6 @@ use super::stats::{step_error, MeanSd};
 use super::table::{cell, Table};
 use super::walk::{walk, Run, Walk, WalkParams};
 use super::ExperimentError;
-use crate::localize::Reference;
 use dsloc_hal::sim::world::World;
 use dsloc_hal::Pose2;
 use std::path::Path;
@@ -45,8 +44,10 @@ pub const MAP_COLUMNS: [&str; 9] = [
 /// The methods of the maps, in the picture's order.
 const METHODS: [Method; 3] = [Method::Fusion, Method::Tricp, Method::Sift];
 
-/// Walk the route once per seed with the robot's reference (each method matched against its
-/// last accepted step, as the daemon runs); draw the first trial's maps into `picture`.
+/// Walk the route once per seed; draw the first trial's maps into `picture`. The route is
+/// fixed, so the frame-to-frame reference: a refused move goes on by dead reckoning and
+/// re-anchors on its own views (as the daemon does on an operator's new goal), where the
+/// robot's reference would have to match across every move after it.
 pub fn map_trials(
     world: &World,
     template: &WalkParams,
@@ -59,7 +60,6 @@ pub fn map_trials(
         let params = WalkParams {
             seed,
             keep_maps: true,
-            reference: Reference::LastAccepted,
             runs: runs.clone(),
             ..template.clone()
         };

@@ -30,8 +30,9 @@ pub enum Reference {
     #[default]
     LastAccepted,
     /// The previous step's views whatever it gave (the paper's frame-to-frame reference, as
-    /// the experiments judge each move alone): a refused step moves the pose on by the
-    /// odometry and its views become the next step's models; the maps take trusted steps only.
+    /// the experiments judge each move alone, and for a route fixed in advance): a refused
+    /// step moves the pose on by the odometry and its views become the next step's models (a
+    /// re-anchoring on dead reckoning); the maps take trusted steps only.
     PreviousFrame,
 }
 
