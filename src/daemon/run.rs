@@ -225,10 +225,14 @@ impl<'a> Daemon<'a> {
         let mut notes = Vec::new();
         for e in [laser.as_ref().err(), stereo.as_ref().err()].into_iter().flatten() {
             self.faults += 1;
-            let lasting = super::capture::retry_after(e, 0).is_none();
-            let needs = if lasting { " (retrying cannot help: check the device)" } else { "" };
-            tracing::warn!("{e}{needs}; this step goes on without it (U = 1)");
-            notes.push(format!("{e}{needs}"));
+            if super::capture::retry_after(e, 0).is_none() {
+                tracing::warn!("{e}; not retried (check the device); the step goes on without it");
+                // First, so that the status's 96 bytes keep it.
+                notes.push(format!("not retried: {e}"));
+            } else {
+                tracing::warn!("{e}; this step goes on without it (U = 1)");
+                notes.push(e.to_string());
+            }
         }
         if !notes.is_empty() {
             self.publish_status(&notes.join("; "), observer);

@@ -57,12 +57,7 @@ pub fn map_trials(
     let jobs: Vec<(usize, u64)> = seeds.iter().copied().enumerate().collect();
     let runs: Vec<Run> = METHODS.into_iter().map(Run::whole).collect();
     let per_trial = run_parallel(&jobs, |&(trial, seed)| {
-        let params = WalkParams {
-            seed,
-            keep_maps: true,
-            runs: runs.clone(),
-            ..template.clone()
-        };
+        let params = WalkParams { seed, keep_maps: true, runs: runs.clone(), ..template.clone() };
         let walked = walk(world, &params)?;
         let trials: Vec<MapTrial> =
             METHODS.iter().enumerate().map(|(k, &m)| method_trial(m, k, &walked)).collect();

@@ -139,7 +139,7 @@ fn a_camera_without_permission_is_not_retried_and_the_status_names_it() {
     assert!(s1.accepted, "SIFT alone localizes step 1:\n{}", watch.summary());
     let note = watch.statuses.iter().find(|s| s.detail.contains("permission denied"));
     let note = note.unwrap_or_else(|| panic!("no status names the camera:\n{}", watch.trace()));
-    assert!(note.detail.contains("sim:laser") && note.detail.contains("check the device"));
+    assert!(note.detail.starts_with("not retried: camera sim:laser"), "{}", note.detail);
     assert!(outcome.faults >= 1, "{}", outcome.faults);
 }
 
