@@ -105,18 +105,18 @@ pub(super) fn run(args: &RouteArgs) -> anyhow::Result<()> {
             Move::Translate { mm } => format!("T{mm:.0}"),
             Move::Rotate { rad } => format!("R{:.0}", rad.to_degrees()),
         };
-        let laser_cell = sensor_cell(laser, laser_errors, &moved, |l| {
+        let laser_cell = sensor_cell(laser, laser_errors, &moved, 38, |l| {
             let est = l.laser.estimate.as_ref().map_err(ToString::to_string)?;
             let flag = if est.degeneracy.is_degenerate() { "!" } else { " " };
             Ok((est.motion, format!("{flag} {:.2}", l.laser.uncertainty)))
         });
-        let vision_cell = sensor_cell(vision, vision_errors, &moved, |l| {
+        let vision_cell = sensor_cell(vision, vision_errors, &moved, 42, |l| {
             let est = l.vision.estimate.as_ref().map_err(ToString::to_string)?;
             Ok((est.motion, format!(" {:>4} {:.2}", est.inliers, l.vision.uncertainty)))
         });
         let fused_cell = match &fused.accepted {
             Ok(()) => fused_errors.cell(fused_step, &moved),
-            Err(why) => short(&why.to_string()),
+            Err(why) => refused(&why.to_string()),
         };
         println!(
             "{k:>4} | {label:<5} | {:>7.1} {:>7.2}  | {laser_cell} | {vision_cell} | {fused_cell}",
@@ -146,17 +146,18 @@ pub(super) fn run(args: &RouteArgs) -> anyhow::Result<()> {
 }
 
 /// A sensor-only localizer's estimate of the move against the truth (with its flags and U),
-/// or why the sensor has none, or why the localizer refused it.
+/// or why the sensor has none, or why the localizer refused it; `width` wide.
 fn sensor_cell(
     localized: &Localized,
     errors: &mut Errors,
     truth: &Pose2,
+    width: usize,
     estimate: impl Fn(&Localized) -> Result<(Pose2, String), String>,
 ) -> String {
     match (estimate(localized), &localized.accepted) {
         (Ok((motion, tail)), Ok(())) => format!("{}{tail}", errors.cell(&motion, truth)),
-        (Ok(_), Err(why)) => format!("{:<38}", short(&why.to_string())),
-        (Err(why), _) => format!("{:<38}", short(&why)),
+        (Ok(_), Err(why)) => format!("{:<width$}", refused(&why.to_string())),
+        (Err(why), _) => format!("{:<width$}", short(&why)),
     }
 }
 
@@ -191,9 +192,19 @@ impl Errors {
 
 /// A failure message cut to fit a table cell.
 fn short(s: &str) -> String {
+    format!("no estimate: {}", cut(s))
+}
+
+/// A refusal cut to fit a table cell: the sensor had an estimate, the localizer did not move
+/// on it.
+fn refused(s: &str) -> String {
+    format!("refused: {}", cut(s))
+}
+
+fn cut(s: &str) -> String {
     let mut out: String = s.chars().take(37).collect();
     if s.chars().count() > 37 {
         out.push('…');
     }
-    format!("no estimate: {out}")
+    out
 }

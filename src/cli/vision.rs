@@ -86,7 +86,8 @@ pub(super) fn run(args: &EurocArgs) -> anyhow::Result<()> {
         let mut localizer = localizer(&params)?;
         for index in 0..data.pairs.len() {
             let stereo = data.load_pair(index)?;
-            let started = localizer.started();
+            // A motion is estimated only against a previous view.
+            let started = localizer.view().is_some();
             let frames = Frames { laser: Err(FrameError::NotUsed), stereo: Ok(stereo) };
             let evidence = localizer.localize(&frames).vision;
             // With the frame-to-frame reference the step's view is the next one's model.

@@ -254,8 +254,9 @@ pub(super) fn retry_after(error: &FrameError, attempt: u32) -> Option<Duration> 
         | ErrorKind::Unsupported
         | ErrorKind::Rejected
         | ErrorKind::Interrupted => None,
-        // The driver reopens a device that went away; give it time, doubling.
-        ErrorKind::Disconnected => Some(Duration::from_millis(100 << attempt.min(4))),
+        // The driver reopens a device that went away; give it time, doubling up to 0.4 s so
+        // that the retries stay within a capture timeout.
+        ErrorKind::Disconnected => Some(Duration::from_millis(100 << attempt.min(2))),
         _ => Some(Duration::from_millis(20)),
     }
 }
@@ -284,7 +285,7 @@ mod tests {
         let away = CameraError::Disconnected { device: "/dev/video0".into(), reason: "EIO".into() };
         let away = camera(away);
         assert_eq!(retry_after(&away, 0), Some(Duration::from_millis(100)));
-        assert_eq!(retry_after(&away, 2), Some(Duration::from_millis(400)));
-        assert_eq!(retry_after(&away, 9), Some(Duration::from_millis(1600)));
+        assert_eq!(retry_after(&away, 1), Some(Duration::from_millis(200)));
+        assert_eq!(retry_after(&away, 9), Some(Duration::from_millis(400)));
     }
 }

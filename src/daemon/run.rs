@@ -228,7 +228,7 @@ impl<'a> Daemon<'a> {
             if super::capture::retry_after(e, 0).is_none() {
                 tracing::warn!("{e}; not retried (check the device); the step goes on without it");
                 // First, so that the status's 96 bytes keep it.
-                notes.push(format!("not retried: {e}"));
+                notes.insert(0, format!("not retried: {e}"));
             } else {
                 tracing::warn!("{e}; this step goes on without it (U = 1)");
                 notes.push(e.to_string());

@@ -60,7 +60,8 @@ pub struct Localized {
     /// `Ok` when the pose moved on by the fused estimate; why not otherwise (the robot must
     /// not move, and the next step re-localizes from the same place).
     pub accepted: Result<(), Refusal>,
-    /// The odometry the sensors started from: the motion since the last accepted step.
+    /// The odometry the sensors started from: the motion since the step matched against (the
+    /// last accepted one, or with the frame-to-frame reference the previous one).
     pub guess: Pose2,
     /// The profile of this step (robot frame), when the laser gave one.
     pub profile: Option<Profile>,
@@ -212,7 +213,9 @@ impl Localizer {
                 Ok(())
             }
             Err(refusal) => {
-                if self.params.options.reference == Reference::PreviousFrame && self.started {
+                // Frame to frame, a refused move is dead reckoning, before the first views too
+                // (the base moved on all the same).
+                if self.params.options.reference == Reference::PreviousFrame {
                     self.dead_reckon(profile.as_ref(), view);
                 }
                 Err(refusal)
@@ -355,5 +358,39 @@ impl Localizer {
 
     pub fn feature_map(&self) -> &FeatureMap {
         &self.feature_map
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn localizer(reference: Reference) -> Localizer {
+        let mut params = LocalizerParams::from_config(&Config::default());
+        params.options.reference = reference;
+        Localizer::with_params(params).unwrap()
+    }
+
+    fn nothing() -> Frames {
+        Frames { laser: Err(FrameError::NotUsed), stereo: Err(FrameError::NotUsed) }
+    }
+
+    #[test]
+    fn a_step_without_frames_is_refused_and_the_references_part_on_what_follows() {
+        let step = Pose2::new(500.0, 0.0, 0.0);
+        // The robot's: the pose stays, the odometry waits for the next accepted step.
+        let mut robot = localizer(Reference::LastAccepted);
+        robot.moved_by(step);
+        let refused = robot.localize(&nothing());
+        assert!(refused.accepted.is_err() && !robot.started());
+        assert_eq!((robot.pose().0, robot.dead_reckoning()), (Pose2::default(), step));
+        // Frame to frame (a fixed route): the move is dead reckoning, before the first views
+        // too, and the next step starts from zero odometry.
+        let mut route = localizer(Reference::PreviousFrame);
+        route.moved_by(step);
+        assert!(route.localize(&nothing()).accepted.is_err());
+        assert_eq!((route.pose().0, route.dead_reckoning()), (step, step));
+        assert!(route.pose().1[(0, 0)] > 0.0, "the odometry's error model grows the covariance");
+        assert_eq!(route.trajectory().last(), Some(&step));
     }
 }

@@ -1,7 +1,8 @@
 //! One localization pipeline (issue 18): outside the laser path, the vision path, the fusion
-//! and `src/localize/`, no code runs a step of its own. The daemon, replay, the experiments
-//! and the tools all drive `dsloc::localize::Localizer`, so what is measured is what the
-//! robot runs.
+//! and `src/localize/`, no code calls the step functions (`laser_step`, `vision_step`,
+//! `fuse`). The daemon, replay, the experiments and the tools drive
+//! `dsloc::localize::Localizer`, so what is measured is what the robot runs. (`sim pairs` and
+//! `scanmatch --pairs-out` call `trimmed_icp` itself: they export ICP pairs, not steps.)
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // tests fail by panicking
 
