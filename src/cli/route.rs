@@ -67,10 +67,7 @@ pub(super) fn run(args: &RouteArgs) -> anyhow::Result<()> {
         .context("calibration.stereo")?;
     let mut d = devices::open(&config)?;
     let truth = d.sim.as_ref().map(|s| s.truth.clone()).context("the simulator is not running")?;
-    let first = Frames {
-        laser: d.laser.capture().map_err(FrameError::from),
-        stereo: d.stereo.capture().map_err(FrameError::from),
-    };
+    let first = capture(&mut d);
     for l in &mut localizers {
         l.localize(&first);
     }
@@ -84,10 +81,7 @@ pub(super) fn run(args: &RouteArgs) -> anyhow::Result<()> {
         let odo = d.wheel.execute(*mv, Duration::from_secs(30))?;
         let moved = before.between(&truth.get());
         true_poses.push(truth.get());
-        let frames = Frames {
-            laser: d.laser.capture().map_err(FrameError::from),
-            stereo: d.stereo.capture().map_err(FrameError::from),
-        };
+        let frames = capture(&mut d);
         let mut cells = Vec::new();
         for (l, e) in localizers.iter_mut().zip(&mut errors) {
             let believed = l.dead_reckoning();
@@ -143,6 +137,14 @@ pub(super) fn run(args: &RouteArgs) -> anyhow::Result<()> {
     );
     super::wrote::folder(&args.maps, &files, &super::wrote::count(files.len(), "file"));
     Ok(())
+}
+
+/// Both cameras' frames, or why a camera gave none.
+fn capture(d: &mut devices::Devices) -> Frames {
+    Frames {
+        laser: d.laser.capture().map_err(FrameError::from),
+        stereo: d.stereo.capture().map_err(FrameError::from),
+    }
 }
 
 /// A sensor-only localizer's estimate of the move against the truth (with its flags and U),

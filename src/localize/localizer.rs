@@ -141,10 +141,6 @@ impl Localizer {
         })
     }
 
-    pub fn options(&self) -> &LocalizeOptions {
-        &self.params.options
-    }
-
     /// The base moved: `odometry` is what its encoders measured.
     pub fn moved(&mut self, odometry: &Odometry) {
         let step = Pose2::new(odometry.dz_mm, odometry.dy_mm, odometry.dtheta_rad);
