@@ -4,15 +4,20 @@
 //! rectified cameras and then distorted (`render_unrectified_stereo`), and that virtual rig
 //! rendered directly (`render_stereo` on `virtual_rectified`). "every camera source on": the
 //! capture with the sensor model at its realistic values on all three cameras (shot and read
-//! noise, vignetting, gain jitter) and every image through the MJPG round trip.
+//! noise, vignetting, gain jitter) and every image through the MJPG round trip. "the realistic
+//! profile": every source of config/sim-realistic.toml on, read from that file's `[sim]` tables
+//! (the true rig of `[sim.mismatch]`, the stripe physics, the sensor, MJPG, the vibration at a
+//! stop) in its changing lab, with a person walking.
 #![allow(clippy::expect_used)]
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use dsloc_hal::geometry::{Intrinsics, Pose2, StereoCalibration};
-use dsloc_hal::sim::laser::{render_laser, LaserSimParams};
+use dsloc_hal::sim::laser::{render_laser, render_laser_at, LaserSimParams};
+use dsloc_hal::sim::mismatch::SimMismatch;
 use dsloc_hal::sim::sensor::{as_streamed_pair, SensorSimParams};
-use dsloc_hal::sim::stereo::{render_stereo, StereoSimParams};
+use dsloc_hal::sim::stereo::{render_stereo, render_stereo_at, StereoSimParams};
 use dsloc_hal::sim::unrectified::{render_unrectified_stereo, virtual_rectified};
+use dsloc_hal::sim::vibration::{Shutter, VibrationParams};
 use dsloc_hal::sim::world::World;
 use dsloc_hal::v4l2::PixelFormat;
 use nalgebra::{UnitQuaternion, Vector3};
@@ -100,6 +105,50 @@ fn bench_sensor(c: &mut Criterion) {
     });
 }
 
+/// The `[sim]` tables of config/sim-realistic.toml this bench renders with.
+#[derive(serde::Deserialize)]
+struct RealisticSim {
+    laser: LaserSimParams,
+    stereo: StereoSimParams,
+    vibration: VibrationParams,
+    mismatch: SimMismatch,
+}
+
+#[derive(serde::Deserialize)]
+struct RealisticProfile {
+    sim: RealisticSim,
+}
+
+fn bench_realistic(c: &mut Criterion) {
+    let config = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../config");
+    let text = std::fs::read_to_string(config.join("sim-realistic.toml")).expect("the profile");
+    // Only the tables above are read; the rest (world, base, daemon) is not rendering's.
+    let profile: RealisticProfile = toml::from_str(&text).expect("the profile's [sim] tables");
+    let p = profile.sim;
+    let world = World::load(&config.join("worlds/lab-changing.toml")).expect("the changing lab");
+    let rig = p.mismatch.true_rig(&dsloc_hal::sim::default_rig());
+    let pose = Pose2::default();
+    let quality = |s: &SensorSimParams| s.jpeg_quality;
+    let (lq, sq) = (quality(&p.laser.sensor), quality(&p.stereo.sensor));
+    let mut seq = 0;
+    c.bench_function("render stereo pair + laser frame 640x480, the realistic profile", |b| {
+        b.iter(|| {
+            seq += 1;
+            // A walking person: the world at a time that moves with each capture.
+            let world = world.at(seq, seq as f64 * 3.0);
+            let robot = p.vibration.robot_pose(&pose, seq, Shutter::Stereo);
+            let (l, r) =
+                render_stereo_at(&world, &rig.stereo, &p.stereo, &robot, seq).expect("the pair");
+            let robot = p.vibration.robot_pose(&pose, seq, Shutter::Laser);
+            let (on, off) = render_laser_at(&world, &rig.laser, &p.laser, &robot, seq);
+            let off = off.expect("a laser-off frame");
+            let stereo = as_streamed_pair("bench", [PixelFormat::Mjpg; 2], sq, l, r);
+            let laser = as_streamed_pair("bench", [PixelFormat::Mjpg; 2], lq, on, off);
+            black_box((stereo.expect("encodes"), laser.expect("encodes")))
+        })
+    });
+}
+
 fn bench_stereo_pair(c: &mut Criterion) {
     let world = lab();
     let rig = dsloc_hal::sim::default_rig().stereo;
@@ -125,5 +174,5 @@ fn bench_stereo_pair(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, bench_render, bench_sensor, bench_stereo_pair);
+criterion_group!(benches, bench_render, bench_sensor, bench_realistic, bench_stereo_pair);
 criterion_main!(benches);
