@@ -2,6 +2,7 @@
 
 use crate::config::Config;
 use anyhow::Context;
+use dsloc_hal::sim::sensor::as_streamed;
 use dsloc_hal::sim::world::World;
 use dsloc_hal::sim::{laser, stereo, topview};
 use dsloc_hal::Pose2;
@@ -54,9 +55,20 @@ pub(super) fn run(args: &RenderArgs) -> anyhow::Result<()> {
             stereo::render_stereo_at(&world, &rig.stereo, &sim.stereo, &robot, 0)
         })
         .map_err(|e| anyhow::anyhow!("calibration.stereo: {e}"))?;
-    let mut written = vec![("laser.png", on), ("left.png", left), ("right.png", right)];
+    // As the drivers deliver them: through the MJPG round trip where a camera streams MJPG.
+    let d = &config.devices;
+    let streamed = |name: &str, format, img, quality| {
+        as_streamed(name, format, quality, img)
+            .with_context(|| format!("cannot encode the {name} image as MJPG"))
+    };
+    let (lq, sq) = (sim.laser.sensor.jpeg_quality, sim.stereo.sensor.jpeg_quality);
+    let mut written = vec![
+        ("laser.png", streamed("laser", d.laser_camera.pixel_format, on, lq)?),
+        ("left.png", streamed("left", d.stereo_left.pixel_format, left, sq)?),
+        ("right.png", streamed("right", d.stereo_right.pixel_format, right, sq)?),
+    ];
     if let Some(off) = off {
-        written.push(("laser_off.png", off));
+        written.push(("laser_off.png", streamed("laser", d.laser_camera.pixel_format, off, lq)?));
     }
     for (name, img) in &written {
         img.save_png(&args.out.join(name))?;
