@@ -108,6 +108,7 @@ fn bench_sensor(c: &mut Criterion) {
 /// The `[sim]` tables of config/sim-realistic.toml this bench renders with.
 #[derive(serde::Deserialize)]
 struct RealisticSim {
+    world: PathBuf,
     laser: LaserSimParams,
     stereo: StereoSimParams,
     vibration: VibrationParams,
@@ -122,14 +123,13 @@ struct RealisticProfile {
 fn bench_realistic(c: &mut Criterion) {
     let config = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../config");
     let text = std::fs::read_to_string(config.join("sim-realistic.toml")).expect("the profile");
-    // Only the tables above are read; the rest (world, base, daemon) is not rendering's.
+    // Only the keys above are read; the rest (base, daemon, ...) is not rendering's.
     let profile: RealisticProfile = toml::from_str(&text).expect("the profile's [sim] tables");
     let p = profile.sim;
-    let world = World::load(&config.join("worlds/lab-changing.toml")).expect("the changing lab");
+    let world = World::load(&config.join(&p.world)).expect("the profile's world");
     let rig = p.mismatch.true_rig(&dsloc_hal::sim::default_rig());
     let pose = Pose2::default();
-    let quality = |s: &SensorSimParams| s.jpeg_quality;
-    let (lq, sq) = (quality(&p.laser.sensor), quality(&p.stereo.sensor));
+    let (lq, sq) = (p.laser.sensor.jpeg_quality, p.stereo.sensor.jpeg_quality);
     let mut seq = 0;
     c.bench_function("render stereo pair + laser frame 640x480, the realistic profile", |b| {
         b.iter(|| {
