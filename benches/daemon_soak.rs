@@ -8,6 +8,8 @@
 //! paths in it resolve against its own folder);
 //! `DSLOC_SOAK_SEED=N` adds N to the simulator's noise seeds (`sim.laser.seed`,
 //! `sim.stereo.seed`, `sim.base.seed`; default 0: the configuration's seeds).
+//! It also prints the published pose's error against the simulator's truth (median, p90, max
+//! and at the end) and where the robot truly is at the end.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use dsloc::config::Config;
@@ -16,6 +18,8 @@ use dsloc::fusion::Gated;
 use dsloc::ipc::{DaemonState, GoalRequest, Ipc, StatusReport, TopicPublisher};
 use dsloc::notify::Notifier;
 use dsloc::stats::quantile;
+use dsloc_hal::sim::truth::GroundTruth;
+use dsloc_hal::Pose2;
 use std::path::Path;
 use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
@@ -61,6 +65,11 @@ struct Soak {
     /// Estimates left out of the fusion, by sensor and why ("laser gated", "vision outvoted",
     /// ...), and how many of their steps were not localized.
     left_out: std::collections::BTreeMap<String, (u64, u64)>,
+    /// The simulator's true pose, and the start's (the published poses are relative to it).
+    truth: GroundTruth,
+    start: Pose2,
+    /// The published pose's error against the truth at every step: mm, degrees.
+    pose_error: Vec<(f64, f64)>,
     started: Instant,
 }
 
@@ -93,6 +102,8 @@ impl Observer for Soak {
             self.capture_ms.push(r.capture_ms);
             self.localize_ms.push(r.localize_ms);
         }
+        let e = self.start.compose(&ev.pose).between(&self.truth.get());
+        self.pose_error.push((e.z_mm.hypot(e.y_mm), e.theta_rad.abs().to_degrees()));
         let l = ev.localized;
         for (sensor, gated) in [("laser", &l.laser_gated), ("vision", &l.vision_gated)] {
             let why = match gated {
@@ -164,6 +175,9 @@ fn main() {
         shutdown: Arc::new(AtomicBool::new(false)),
         notifier: Arc::new(Notifier::disabled()),
     };
+    let devices = daemon::prepare(&config).unwrap();
+    let truth = devices.sim.as_ref().expect("the soak runs on the simulator").truth.clone();
+    let start = truth.get();
     let mut soak = Soak {
         goals: ipc.publisher().unwrap(),
         route: config.daemon.route.waypoints.clone(),
@@ -176,9 +190,12 @@ fn main() {
         not_localized: 0,
         refusals: Default::default(),
         left_out: Default::default(),
+        truth,
+        start,
+        pose_error: Vec::new(),
         started: Instant::now(),
     };
-    let outcome = daemon::run(&config, &options, &mut soak).unwrap();
+    let outcome = daemon::run_on(&config, devices, &options, &mut soak).unwrap();
     let c = &soak.capture_to_publish_ms;
     println!(
         "daemon soak: {} steps in {:.0} s, {} not localized, the route sent again {} times",
@@ -202,6 +219,23 @@ fn main() {
         "maps at the end: {} laser cells, {} SIFT features",
         outcome.localizer.laser_map().len(),
         outcome.localizer.feature_map().len()
+    );
+    let (mm, deg): (Vec<f64>, Vec<f64>) = soak.pose_error.iter().copied().unzip();
+    let last = soak.pose_error.last().copied().unwrap_or((f64::NAN, f64::NAN));
+    let at = soak.truth.get();
+    println!(
+        "pose error against the truth: median {:.1} mm {:.2}°, p90 {:.1} mm {:.2}°, max {:.1} mm {:.2}°, at the end {:.1} mm {:.2}°; the robot truly at Z {:.0} Y {:.0} mm θ {:.1}°",
+        quantile(&mm, 0.5),
+        quantile(&deg, 0.5),
+        quantile(&mm, 0.9),
+        quantile(&deg, 0.9),
+        quantile(&mm, 1.0),
+        quantile(&deg, 1.0),
+        last.0,
+        last.1,
+        at.z_mm,
+        at.y_mm,
+        at.theta_rad.to_degrees()
     );
     let first_half: Vec<f64> =
         soak.rss.iter().filter(|(s, _)| *s >= 50 && *s < steps / 2).map(|r| r.1).collect();
