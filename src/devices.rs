@@ -108,7 +108,12 @@ fn open_sim(config: &Config, port: SimPort) -> Result<Devices, OpenError> {
     let world = Arc::new(World::load(&config.world_path())?);
     let truth = GroundTruth::new(s.start_pose.to_pose());
     let base = s.base.on_floor(world.floor_slip);
-    let controller = Arc::new(SimWheelController::spawn(base, truth.clone(), s.controller)?);
+    let controller = Arc::new(SimWheelController::spawn_in_world(
+        world.clone(),
+        base,
+        truth.clone(),
+        s.controller,
+    )?);
     let port = match port {
         SimPort::Pty => controller.path(),
         SimPort::Link => controller.link(),

@@ -5,13 +5,16 @@
 //! by the slip and drift modelled here, as on the real robot. Systematic errors of the wheels
 //! (radius, track, scrub, backlash: `base/wheels.rs`) bend the truth before the slip.
 
+use super::collision::contact_fraction;
 use super::truth::GroundTruth;
+use super::world::World;
 use crate::clock;
 use crate::geometry::Pose2;
 use crate::wheel::{Move, Odometry};
 use rand::SeedableRng;
 use rand_distr::{Distribution, StandardNormal};
 use rand_pcg::Pcg64;
+use std::sync::Arc;
 use std::time::Duration;
 use wheels::WheelDirections;
 
@@ -33,6 +36,9 @@ pub struct PlannedMove {
     pub duration: Duration,
     /// How long the move takes on the robot (time scale not applied), seconds.
     pub robot_s: f64,
+    /// The fraction of the move after which the body touches the world and the base stops
+    /// (the bumper); `None` when the way is free or the base has no world.
+    pub contact: Option<f64>,
 }
 
 /// A fraction `f` of a motion, along the same arc.
@@ -48,13 +54,20 @@ pub struct SimBase {
     truth: GroundTruth,
     rng: Pcg64,
     wheels: WheelDirections,
+    /// What the body can run into (`None`: nothing).
+    world: Option<Arc<World>>,
 }
 
 impl SimBase {
     /// A base that moves `truth`.
     pub fn new(params: BaseSimParams, truth: GroundTruth) -> Self {
         let rng = Pcg64::seed_from_u64(params.seed);
-        SimBase { params, truth, rng, wheels: WheelDirections::default() }
+        SimBase { params, truth, rng, wheels: WheelDirections::default(), world: None }
+    }
+
+    /// The same base in `world`: its body (`body_radius_mm`) stops at what it runs into.
+    pub fn in_world(self, world: Arc<World>) -> Self {
+        SimBase { world: Some(world), ..self }
     }
 
     /// The parameters.
@@ -114,7 +127,11 @@ impl SimBase {
         } else {
             Duration::ZERO
         };
-        PlannedMove { truth, odometry, duration, robot_s }
+        let contact = self.world.as_ref().and_then(|w| {
+            let start = self.truth.get();
+            contact_fraction(&w.at_truth(&self.truth), p.body_radius_mm, &start, &truth)
+        });
+        PlannedMove { truth, odometry, duration, robot_s, contact }
     }
 
     /// Apply `fraction` of a planned move that started at `start`: set the truth, return the
@@ -130,12 +147,14 @@ impl SimBase {
         self.truth.advance(planned.robot_s * fraction.clamp(0.0, 1.0) + self.params.stop_dwell_s);
     }
 
-    /// Execute a whole move at once (no waiting): the truth moves, the odometry is returned.
+    /// Execute a whole move at once (no waiting): the truth moves (up to a contact), the
+    /// odometry is returned.
     pub fn execute(&mut self, mv: Move) -> Odometry {
         let planned = self.plan(mv);
         let start = self.truth.get();
-        let o = self.apply(&start, &planned, 1.0);
-        self.complete(&planned, 1.0);
+        let f = planned.contact.unwrap_or(1.0);
+        let o = self.apply(&start, &planned, f);
+        self.complete(&planned, f);
         Odometry { dz_mm: o.z_mm, dy_mm: o.y_mm, dtheta_rad: o.theta_rad, stamp: clock::now() }
     }
 }

@@ -18,6 +18,7 @@
 
 use super::base::{BaseSimParams, SimBase};
 use super::truth::GroundTruth;
+use super::world::World;
 use crate::error::WheelError;
 use crate::serial::protocol::{ReplyBody, StateWord};
 use firmware::Firmware;
@@ -111,6 +112,25 @@ impl SimWheelController {
         truth: GroundTruth,
         options: SimControllerOptions,
     ) -> Result<SimControllerHandle, WheelError> {
+        Self::spawn_base(SimBase::new(params, truth.clone()), truth, options)
+    }
+
+    /// [`SimWheelController::spawn`] for a base in `world`: a move that would run the body
+    /// (`body_radius_mm`) into an object stops at contact and ends with `ER,FAULT` (the bumper).
+    pub fn spawn_in_world(
+        world: Arc<World>,
+        params: BaseSimParams,
+        truth: GroundTruth,
+        options: SimControllerOptions,
+    ) -> Result<SimControllerHandle, WheelError> {
+        Self::spawn_base(SimBase::new(params, truth.clone()).in_world(world), truth, options)
+    }
+
+    fn spawn_base(
+        base: SimBase,
+        truth: GroundTruth,
+        options: SimControllerOptions,
+    ) -> Result<SimControllerHandle, WheelError> {
         let plug = Plug::new()?;
         let path = plug.path.clone();
         let dir = link_dir()?;
@@ -121,8 +141,7 @@ impl SimWheelController {
             return Err(e);
         }
         let shared = Arc::new(Mutex::new(Shared { pty: Some(path.clone()), ..Shared::default() }));
-        let mut fw =
-            Firmware::new(SimBase::new(params, truth.clone()), options, shared.clone(), plug);
+        let mut fw = Firmware::new(base, options, shared.clone(), plug);
         let thread = std::thread::Builder::new().name("sim-wheel".into()).spawn(move || fw.run());
         let thread = match thread {
             Ok(t) => t,

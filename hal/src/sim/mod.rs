@@ -4,6 +4,7 @@
 pub mod aruco;
 pub mod base;
 pub mod board;
+pub mod collision;
 pub mod controller;
 mod geometry;
 pub mod laser;

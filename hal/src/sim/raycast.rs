@@ -273,7 +273,7 @@ impl<'w> RayCaster<'w> {
 }
 
 /// Crossing-number point-in-polygon test.
-fn inside(poly: &[[f64; 2]], p: [f64; 2]) -> bool {
+pub(super) fn inside(poly: &[[f64; 2]], p: [f64; 2]) -> bool {
     let mut c = false;
     let n = poly.len();
     for i in 0..n {

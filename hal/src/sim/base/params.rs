@@ -47,6 +47,10 @@ pub struct BaseSimParams {
     /// Time the robot stands at each stop (capture and localization), seconds of robot time:
     /// the simulated clock moving objects follow advances by each move's duration plus this.
     pub stop_dwell_s: f64,
+    /// Radius of the robot's body, a disc about its origin, mm: a move that would bring it
+    /// into an object of the world stops at contact, and the controller reports a fault
+    /// (the bumper). 0: the body passes through everything.
+    pub body_radius_mm: f64,
 }
 
 impl Default for BaseSimParams {
@@ -71,6 +75,7 @@ impl Default for BaseSimParams {
             turn_scrub_frac: 0.0,
             backlash_deg: 0.0,
             stop_dwell_s: 2.0,
+            body_radius_mm: 250.0,
         }
     }
 }
@@ -145,6 +150,11 @@ impl BaseSimParams {
             "stop_dwell_s",
             self.stop_dwell_s.is_finite() && self.stop_dwell_s >= 0.0,
             "must be a finite number of seconds ≥ 0",
+        );
+        p.check(
+            "body_radius_mm",
+            self.body_radius_mm.is_finite() && (0.0..=2000.0).contains(&self.body_radius_mm),
+            "must be mm within 0..=2000",
         );
         p.into_vec()
     }

@@ -241,7 +241,13 @@ impl Firmware {
     /// Move the truth along; end the move when it is done, or the watchdog or a fault ends it.
     fn progress(&mut self) {
         let Some(a) = &self.active else { return };
-        if a.planned.duration.is_zero() || a.started.elapsed() >= a.planned.duration {
+        let done = a.planned.duration.is_zero() || a.started.elapsed() >= a.planned.duration;
+        if let Some(c) = a.planned.contact.filter(|&c| done || fraction(a) >= c) {
+            let mm = c * a.planned.truth.z_mm.hypot(a.planned.truth.y_mm);
+            let detail = format!("bumper: the body touched an obstacle after {mm:.0} mm");
+            return self.end_move(Some(("FAULT", detail)));
+        }
+        if done {
             return self.end_move(None);
         }
         if self.last_command.elapsed() >= Duration::from_millis(self.options.watchdog_ms) {
@@ -251,17 +257,17 @@ impl Firmware {
         if let Some(detail) = self.fault() {
             return self.end_move(Some(("FAULT", detail)));
         }
-        let f = a.started.elapsed().as_secs_f64() / a.planned.duration.as_secs_f64();
+        let f = fraction(a);
         self.base.apply(&a.start, &a.planned, f);
     }
 
     /// End the active move where it is now: `DN` with the odometry so far, or the error.
     fn end_move(&mut self, error: Option<(&str, String)>) {
         let Some(a) = self.active.take() else { return };
-        let d = a.planned.duration.as_secs_f64();
-        let f = if d > 0.0 { a.started.elapsed().as_secs_f64() / d } else { 1.0 };
-        let odo = self.base.apply(&a.start, &a.planned, f.min(1.0));
-        self.base.complete(&a.planned, f.min(1.0));
+        // A move that touched stops where it touched.
+        let f = fraction(&a).min(1.0).min(a.planned.contact.unwrap_or(1.0));
+        let odo = self.base.apply(&a.start, &a.planned, f);
+        self.base.complete(&a.planned, f);
         self.cumulative = self.cumulative.compose(&odo);
         let t_us = self.now_us();
         match error {
@@ -276,6 +282,16 @@ impl Firmware {
                 }),
             ),
         }
+    }
+}
+
+/// How far the move has come, as a fraction of it by time (1 for a move of no duration).
+fn fraction(a: &Active) -> f64 {
+    let d = a.planned.duration.as_secs_f64();
+    if d > 0.0 {
+        a.started.elapsed().as_secs_f64() / d
+    } else {
+        1.0
     }
 }
 

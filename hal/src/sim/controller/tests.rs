@@ -103,3 +103,42 @@ fn each_move_over_the_serial_line_advances_the_simulated_clock() {
     assert_eq!(c.moves, 2);
     assert!((c.time_s - 6.0).abs() < 1e-4, "{c:?}");
 }
+
+#[test]
+fn a_move_into_a_wall_stops_at_contact_and_ends_with_the_bumper_fault() {
+    // A wall 1000 mm ahead: the 250 mm body touches it after 750 mm.
+    let text = "name = \"wall\"\n[[objects]]\nname = \"wall\"\nkind = \"wall\"\nclosed = false\n\
+                polygon = [[1000, -800], [1000, 800]]\ntop_mm = 2000\n";
+    let world = Arc::new(World::from_toml_str(text, "wall.toml").unwrap());
+    let params = BaseSimParams { time_scale: 0.01, seed: 5, ..Default::default() };
+    let (truth, options) = (GroundTruth::default(), SimControllerOptions::default());
+    let sim = SimWheelController::spawn_in_world(world, params, truth, options).unwrap();
+    let mut wheel = open(sim.link()).unwrap();
+    let e = wheel.execute(Move::Translate { mm: 1500.0 }, Duration::from_secs(2)).unwrap_err();
+    assert_eq!(e.kind(), ErrorKind::Rejected, "{e}");
+    assert!(matches!(&e, WheelError::Rejected { code, .. } if code == "FAULT"), "{e}");
+    assert!(e.to_string().contains("bumper"), "{e}");
+    let at = sim.truth().get();
+    assert!((at.z_mm.hypot(at.y_mm) - 750.0).abs() < 40.0, "stopped at {at:?}");
+    let odo = wheel.cumulative_odometry().unwrap();
+    assert!(odo.dz_mm > 650.0 && odo.dz_mm < 800.0, "the encoders counted {odo:?}");
+    // Not latched: backing off works, and pushing on stops at once.
+    let back = wheel.execute(Move::Translate { mm: -300.0 }, Duration::from_secs(2)).unwrap();
+    assert!((back.dz_mm + 300.0).abs() < 3.0, "{back:?}");
+    let again = wheel.execute(Move::Translate { mm: 600.0 }, Duration::from_secs(2));
+    assert_eq!(again.unwrap_err().kind(), ErrorKind::Rejected);
+}
+
+#[test]
+fn without_a_world_or_with_no_body_the_base_passes_through_everything() {
+    let text = "name = \"wall\"\n[[objects]]\nname = \"wall\"\nkind = \"wall\"\nclosed = false\n\
+                polygon = [[1000, -800], [1000, 800]]\ntop_mm = 2000\n";
+    let world = Arc::new(World::from_toml_str(text, "wall.toml").unwrap());
+    let params =
+        BaseSimParams { time_scale: 0.01, seed: 5, body_radius_mm: 0.0, ..Default::default() };
+    let (truth, options) = (GroundTruth::default(), SimControllerOptions::default());
+    let sim = SimWheelController::spawn_in_world(world, params, truth, options).unwrap();
+    let mut wheel = open(sim.link()).unwrap();
+    let odo = wheel.execute(Move::Translate { mm: 1500.0 }, Duration::from_secs(2)).unwrap();
+    assert!((odo.dz_mm - 1500.0).abs() < 3.0, "{odo:?}");
+}
