@@ -9,7 +9,8 @@
 //! `DSLOC_SOAK_SEED=N` adds N to the simulator's noise seeds (`sim.laser.seed`,
 //! `sim.stereo.seed`, `sim.base.seed`; default 0: the configuration's seeds).
 //! It also prints the published pose's error against the simulator's truth (median, p90, max
-//! and at the end) and where the robot truly is at the end.
+//! and at the end), where the robot truly is at the end, and the collisions (moves the
+//! simulated bumper stopped).
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use dsloc::config::Config;
@@ -70,6 +71,8 @@ struct Soak {
     start: Pose2,
     /// The published pose's error against the truth at every step: mm, degrees.
     pose_error: Vec<(f64, f64)>,
+    /// Moves the simulated base's bumper stopped (it ran into something).
+    collisions: u64,
     started: Instant,
 }
 
@@ -87,8 +90,9 @@ impl Observer for Soak {
         }
         // Standing without goals (the localization was lost and the goals given up): send the
         // route again, as an operator would.
-        let lost = s.daemon_state() == Some(DaemonState::Fault)
-            && s.detail().starts_with("localization lost");
+        let fault = s.daemon_state() == Some(DaemonState::Fault);
+        self.collisions += u64::from(fault && s.detail().contains("bumper"));
+        let lost = fault && s.detail().starts_with("localization lost");
         if lost || s.daemon_state() == Some(DaemonState::Idle) {
             self.resent += 1;
             send_route(&self.goals, &self.route, &mut self.sequence);
@@ -193,16 +197,18 @@ fn main() {
         truth,
         start,
         pose_error: Vec::new(),
+        collisions: 0,
         started: Instant::now(),
     };
     let outcome = daemon::run_on(&config, devices, &options, &mut soak).unwrap();
     let c = &soak.capture_to_publish_ms;
     println!(
-        "daemon soak: {} steps in {:.0} s, {} not localized, the route sent again {} times",
+        "daemon soak: {} steps in {:.0} s, {} not localized, the route sent again {} times, {} collisions",
         outcome.steps,
         soak.started.elapsed().as_secs_f64(),
         soak.not_localized,
-        soak.resent
+        soak.resent,
+        soak.collisions
     );
     println!("not localized by reason: {:?}", soak.refusals);
     println!("left out of the fusion (steps, of them not localized): {:?}", soak.left_out);
