@@ -3,12 +3,17 @@
 //! The body is a disc of `radius_mm` about the robot's origin, as tall as anything (heights are
 //! ignored, as the worlds' own clearance rules ignore them). A move stops at the first point of
 //! its path where the body comes within its radius of an object's outline (or inside a closed
-//! one) while closing in. A body that something walked into may still move away from it.
+//! one) while closing in. A body that something walked into may still move away from it, and a
+//! turn in place always turns: the disc pivots about itself (the millimetre its centre shifts
+//! with unequal wheels or backlash is scrubbed off against what it touches).
 
 use super::base::partial;
 use super::raycast::inside;
 use super::world::World;
 use crate::geometry::Pose2;
+
+/// Centre travel below which a move is a turn in place, mm.
+const PIVOT_MM: f64 = 5.0;
 
 /// Path samples a millimetre of travel (and at least one); the contact between two samples is
 /// found by bisection, so this only has to be fine enough not to step over a thin object.
@@ -31,14 +36,14 @@ pub fn contact_fraction(
     start: &Pose2,
     motion: &Pose2,
 ) -> Option<f64> {
-    if radius_mm <= 0.0 {
+    let travel = motion.z_mm.hypot(motion.y_mm);
+    if radius_mm <= 0.0 || travel < PIVOT_MM {
         return None;
     }
     let at = |f: f64| {
         let p = start.compose(&partial(motion, f));
         clearance_mm(world, [p.z_mm, p.y_mm])
     };
-    let travel = motion.z_mm.hypot(motion.y_mm);
     let n = (travel * SAMPLES_PER_MM).ceil().max(1.0) as usize;
     let (mut f0, mut c0) = (0.0, at(0.0));
     for k in 1..=n {

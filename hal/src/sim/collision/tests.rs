@@ -30,6 +30,9 @@ fn a_body_against_the_wall_can_back_off_and_turn_but_not_push_on() {
     assert!(on.unwrap() < 1e-5, "{on:?}");
     assert_eq!(contact_fraction(&w, 250.0, &touching, &Pose2::new(-300.0, 0.0, 0.0)), None);
     assert_eq!(contact_fraction(&w, 250.0, &touching, &Pose2::new(0.0, 0.0, 1.0)), None);
+    // A turn whose centre shifts a millimetre toward the wall (unequal wheels) still turns.
+    let shifted_turn = Pose2::new(1.0, 0.0, 0.7);
+    assert_eq!(contact_fraction(&w, 250.0, &touching, &shifted_turn), None);
 }
 
 #[test]
