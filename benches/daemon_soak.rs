@@ -10,7 +10,8 @@
 //! `sim.stereo.seed`, `sim.base.seed`; default 0: the configuration's seeds).
 //! It also prints the published pose's error against the simulator's truth (median, p90, max
 //! and at the end), where the robot truly is at the end, and the collisions (moves the
-//! simulated bumper stopped).
+//! simulated bumper stopped). `DSLOC_SOAK_STEP_LOG=1` prints every step: the move and its
+//! odometry, the fused motion, whether it was accepted, the true pose and the pose error.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use dsloc::config::Config;
@@ -108,6 +109,21 @@ impl Observer for Soak {
         }
         let e = self.start.compose(&ev.pose).between(&self.truth.get());
         self.pose_error.push((e.z_mm.hypot(e.y_mm), e.theta_rad.abs().to_degrees()));
+        if std::env::var_os("DSLOC_SOAK_STEP_LOG").is_some() {
+            let t = self.truth.get();
+            eprintln!(
+                "step {} moved {:?} fused {:?} accepted {} | truth Z {:.0} Y {:.0} θ {:.1} | error {:.1} mm {:.2}°",
+                ev.report.step,
+                ev.moved.map(|(m, o)| (m, (o.dz_mm * 10.0).round() / 10.0)),
+                ev.report.fused_motion().map(|m| ((m.z_mm * 10.0).round() / 10.0, (m.theta_rad.to_degrees() * 100.0).round() / 100.0)),
+                ev.localized.accepted.is_ok(),
+                t.z_mm,
+                t.y_mm,
+                t.theta_rad.to_degrees(),
+                e.z_mm.hypot(e.y_mm),
+                e.theta_rad.abs().to_degrees()
+            );
+        }
         let l = ev.localized;
         for (sensor, gated) in [("laser", &l.laser_gated), ("vision", &l.vision_gated)] {
             let why = match gated {
